@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(caustic VERSION 0.1.0 LANGUAGES CXX C)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CAUSTIC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CAUSTIC_BUILD_TESTS "Build the tests" ON)
+option(CAUSTIC_BUILD_BENCH "Build the benchmarks" ON)
+
+if(CAUSTIC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Third-party packages, all from Debian 12's archive (see the Makefile's PACKAGES).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED CONFIG)
+find_package(nlohmann_json REQUIRED CONFIG)
+find_package(OpenMP REQUIRED)
+find_package(PNG REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(apps)
+
+if(CAUSTIC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CAUSTIC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

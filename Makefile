@@ -1,0 +1,62 @@
+# The two commands of the README, and their parts.
+#   make demo   install what is missing, build (Release), decompose the sample image into out/
+#   make test   install what is missing, build (Release), run every test
+# Both need root for apt on a fresh Debian 12 machine; nothing else is downloaded.
+
+# Build and test dependencies, all from Debian 12's archive.
+PACKAGES := cmake make g++ pkg-config \
+	libeigen3-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev libtomlplusplus-dev \
+	libstb-dev libpng-dev zlib1g-dev libgtest-dev libgmock-dev
+# Only to regenerate test fixtures (tests/fixtures/make_*.py), not to run the tests.
+FIXTURE_PACKAGES := python3-skimage python3-numpy python3-scipy
+
+JOBS ?= 2
+BUILD := build/release
+ASAN_BUILD := build/asan
+CAUSTIC := $(BUILD)/apps/caustic
+
+.PHONY: demo test test-sanitize deps fixture-deps build bench fixtures clean
+
+define install_missing
+	@missing=""; for p in $(1); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  export DEBIAN_FRONTEND=noninteractive; \
+	  apt-get install -y --no-install-recommends $$missing || \
+	    { apt-get update && apt-get install -y --no-install-recommends $$missing; }; \
+	fi
+endef
+
+deps:
+	$(call install_missing,$(PACKAGES))
+
+fixture-deps:
+	$(call install_missing,$(FIXTURE_PACKAGES))
+
+build: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake --build $(BUILD) -j$(JOBS)
+
+demo: build
+	$(CAUSTIC) decompose examples/camera.png -o out/mixture.json
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
+
+# One configuration with AddressSanitizer and UndefinedBehaviorSanitizer (CI).
+test-sanitize: deps
+	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAUSTIC_SANITIZE=ON -DCAUSTIC_BUILD_BENCH=OFF
+	cmake --build $(ASAN_BUILD) -j$(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j$(JOBS)
+
+bench: build
+	$(BUILD)/bench/bench_decompose examples/camera.png
+
+fixtures: fixture-deps
+	/usr/bin/python3 tests/fixtures/make_metric_fixtures.py
+
+clean:
+	rm -rf build out
