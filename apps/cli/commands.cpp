@@ -1,0 +1,70 @@
+#include "cli/commands.h"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <new>
+
+#include "caustic/core/error.h"
+#include "cli/decompose_command.h"
+
+namespace caustic::cli {
+namespace {
+
+void setUpLogging(bool verbose, bool quiet) {
+    auto logger = spdlog::stderr_color_mt("caustic");
+    logger->set_pattern("%^%l%$: %v");
+    logger->set_level(quiet ? spdlog::level::err : verbose ? spdlog::level::debug : spdlog::level::info);
+    spdlog::set_default_logger(logger);
+}
+
+// Messages end up on one line, whatever the text inside them.
+std::string oneLine(std::string s) {
+    for (char& ch : s)
+        if (ch == '\n' || ch == '\r') ch = ' ';
+    return s;
+}
+
+}  // namespace
+
+int run(int argc, char** argv) {
+    CLI::App app{"caustic: from a picture to a milled caustic lens"};
+    app.require_subcommand(1);
+    app.fallthrough();  // --verbose and --quiet also after the subcommand
+    bool verbose = false, quiet = false;
+    app.add_flag("-v,--verbose", verbose, "Log every step");
+    app.add_flag("-q,--quiet", quiet, "Log errors only; no progress bar");
+
+    DecomposeCommand decompose;
+    bool decompose_selected = false;
+    addDecomposeCommand(app, decompose, decompose_selected);
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "caustic: error: %s (see --help)\n", oneLine(e.what()).c_str());
+        return 2;
+    }
+    setUpLogging(verbose, quiet);
+    try {
+        if (decompose_selected) runDecompose(decompose, !quiet);
+        return 0;
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "caustic: error: %s\n", oneLine(e.what()).c_str());
+        return 2;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "caustic: error: out of memory\n");
+        return 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "caustic: internal error: %s\n", oneLine(e.what()).c_str());
+        return 1;
+    }
+}
+
+}  // namespace caustic::cli

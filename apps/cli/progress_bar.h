@@ -1,0 +1,36 @@
+#pragma once
+// A one-line progress bar on stderr, drawn only when stderr is a terminal.
+
+#include <chrono>
+#include <string>
+#include <string_view>
+
+#include "caustic/core/progress.h"
+
+namespace caustic::cli {
+
+class ProgressBar {
+  public:
+    explicit ProgressBar(bool enabled);
+    ~ProgressBar();
+    ProgressBar(const ProgressBar&) = delete;
+    ProgressBar& operator=(const ProgressBar&) = delete;
+
+    void update(std::string_view stage, double fraction);
+    // Clears the line; call before printing anything else.
+    void finish();
+    // A callback for core's long steps.
+    Progress callback() {
+        return [this](std::string_view stage, double f) { update(stage, f); };
+    }
+
+  private:
+    bool enabled_;
+    bool drawn_ = false;
+    std::string stage_;
+    int last_permille_ = -1;
+    std::chrono::steady_clock::time_point stage_start_;
+    std::chrono::steady_clock::time_point last_draw_;
+};
+
+}  // namespace caustic::cli
