@@ -1,0 +1,191 @@
+#include "caustic/core/micropatch.h"
+
+#include <algorithm>
+#include <memory>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "caustic/core/error.h"
+
+namespace caustic {
+
+Eigen::Vector2d concentricDisk(double s, double t) {
+    const double a = 2.0 * s - 1.0, b = 2.0 * t - 1.0;
+    if (a == 0.0 && b == 0.0) return Eigen::Vector2d::Zero();
+    double r, phi;
+    if (a * a > b * b) {
+        r = a;
+        phi = (std::numbers::pi / 4.0) * (b / a);
+    } else {
+        r = b;
+        phi = std::numbers::pi / 2.0 - (std::numbers::pi / 4.0) * (a / b);
+    }
+    return {r * std::cos(phi), r * std::sin(phi)};
+}
+
+double truncatedCovarianceFactor(double k) {
+    const double e = std::exp(-0.5 * k * k);
+    return (1.0 - (1.0 + 0.5 * k * k) * e) / (1.0 - e);
+}
+
+Eigen::Vector2d wallPoint(double s, double t, const Eigen::Vector2d& mean, const Eigen::Matrix2d& sqrt_cov, double k) {
+    // The disc scaled by rho maps to the Gaussian truncated at k sigma.
+    const double rho = std::sqrt(1.0 - std::exp(-0.5 * k * k));
+    const Eigen::Vector2d d = rho * concentricDisk(s, t);
+    const double r2 = d.squaredNorm();
+    // R = sqrt(-2 ln(1 - r^2) / r^2), sqrt(2) at r = 0; log1p keeps it exact near 0.
+    const double radius = r2 > 0.0 ? std::sqrt(-2.0 * std::log1p(-r2) / r2) : std::sqrt(2.0);
+    return mean - sqrt_cov * (radius * d);
+}
+
+Eigen::Matrix2d sqrtSymmetric(const Eigen::Matrix2d& m) {
+    const SymmetricEigen2 e = eigenSymmetric2(m);
+    const double lo = std::sqrt(std::max(e.lambda_min, 0.0)), hi = std::sqrt(std::max(e.lambda_max, 0.0));
+    return lo * Eigen::Matrix2d::Identity() + (hi - lo) * (e.major * e.major.transpose());
+}
+
+bool facetGradient(const Eigen::Vector3d& incident, const Eigen::Vector3d& outgoing, double ior, bool reflective,
+                   Eigen::Vector2d& gradient) {
+    Eigen::Vector3d n;
+    if (reflective) {
+        n = outgoing - incident;
+    } else {
+        // Past the largest deviation a glass-air face can give (the light would
+        // leave on the glass side of the face), no surface refracts i into o.
+        if (!(ior * incident.dot(outgoing) > 1.0)) return false;
+        n = outgoing - ior * incident;
+    }
+    if (!(n.z() > 1e-12 * n.norm())) return false;
+    gradient = Eigen::Vector2d(n.x() / n.z(), n.y() / n.z());
+    return true;
+}
+
+Eigen::Vector3d flatFaceEntry(const Eigen::Vector3d& light, const Eigen::Vector3d& g, double ior) {
+    // In the vertical plane through the light and g: the crossing at horizontal
+    // distance a from the light's foot satisfies sin(air) = ior sin(glass):
+    // F(a) = a / |(a, h_air)| - ior (d - a) / |(d - a, h_glass)|, increasing in a.
+    const Eigen::Vector2d foot = light.head<2>(), target = g.head<2>();
+    const double d = (target - foot).norm();
+    const double h_air = light.z(), h_glass = -g.z();
+    if (d <= 1e-15 * (h_air + h_glass)) return {foot.x(), foot.y(), 0.0};
+    auto f = [&](double a) {
+        return a / std::hypot(a, h_air) - ior * (d - a) / std::hypot(d - a, h_glass);
+    };
+    auto df = [&](double a) {
+        const double ra = std::hypot(a, h_air), rg = std::hypot(d - a, h_glass);
+        return h_air * h_air / (ra * ra * ra) + ior * h_glass * h_glass / (rg * rg * rg);
+    };
+    double lo = 0.0, hi = d;
+    double a = d * h_air / (h_air + h_glass);  // the unrefracted straight line
+    for (int iter = 0; iter < 100; ++iter) {
+        const double v = f(a);
+        if (v > 0.0) hi = a; else lo = a;
+        double next = a - v / df(a);
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // Newton left the bracket: bisect
+        if (std::abs(next - a) <= 1e-15 * d) {
+            a = next;
+            break;
+        }
+        a = next;
+    }
+    const Eigen::Vector2d p = foot + (target - foot) * (a / d);
+    return {p.x(), p.y(), 0.0};
+}
+
+namespace {
+
+void validate(const Gaussian& kernel, const MicropatchOptions& o) {
+    auto number = [](double v) {
+        std::ostringstream s;
+        s << v;
+        return s.str();
+    };
+    checkCovariance(kernel.cov_mm2, "kernel");
+    if (!kernel.mean_mm.allFinite()) throw InputError("kernel mean is not finite");
+    if (!(o.size_mm > 0.0) || !std::isfinite(o.size_mm))
+        throw InputError("patch size must be positive, got " + number(o.size_mm) + " mm");
+    if (!(o.distance_mm > 0.0) || !std::isfinite(o.distance_mm))
+        throw InputError("throw distance must be positive, got " + number(o.distance_mm) + " mm");
+    if (o.facets < 2 || o.facets > 4096) throw InputError("facets per side must be in [2, 4096], got " + std::to_string(o.facets));
+    if (!(o.ior > 1.0) || !std::isfinite(o.ior)) throw InputError("index of refraction must exceed 1, got " + number(o.ior));
+    if (!(o.truncation_sigmas > 0.5) || o.truncation_sigmas > 8.0)
+        throw InputError("truncation must be in (0.5, 8] sigma, got " + number(o.truncation_sigmas));
+    if (!(o.base_thickness_mm >= 0.0) || !std::isfinite(o.base_thickness_mm))
+        throw InputError("base thickness must be >= 0, got " + number(o.base_thickness_mm) + " mm");
+    if (o.light.point && (!o.light.position_mm.allFinite() || !(o.light.position_mm.z() > 0.0)))
+        throw InputError("a point light must be above the lens (z > 0), got z = " + number(o.light.position_mm.z()) + " mm");
+    if (o.refinements < 0 || o.refinements > 10) throw InputError("refinements must be in [0, 10]");
+}
+
+}  // namespace
+
+Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centre, const MicropatchOptions& o,
+                            const GradientIntegrator* integrator) {
+    validate(kernel, o);
+    std::unique_ptr<GradientIntegrator> own;
+    if (!integrator || integrator->nx() != o.facets || integrator->ny() != o.facets) {
+        own = std::make_unique<GradientIntegrator>(o.facets, o.facets);
+        integrator = own.get();
+    }
+    const int n = o.facets, count = n * n;
+    const double pitch = o.size_mm / n;
+    const Eigen::Vector2d origin = centre - Eigen::Vector2d::Constant(0.5 * o.size_mm);
+    const double k = o.truncation_sigmas;
+    // Designed for Sigma / c(k): truncation shrinks the covariance by c(k).
+    const Eigen::Matrix2d root = sqrtSymmetric(kernel.cov_mm2 / truncatedCovarianceFactor(k));
+    const double wall_z = o.reflective ? o.distance_mm : -o.distance_mm;
+
+    std::vector<Eigen::Vector3d> wall(count);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const Eigen::Vector2d p = wallPoint((i + 0.5) / n, (j + 0.5) / n, kernel.mean_mm, root, k);
+            wall[j * n + i] = Eigen::Vector3d(p.x(), p.y(), wall_z);
+        }
+
+    std::vector<double> t(count, o.base_thickness_mm), gx(count), gy(count), h;
+    double residual = 0.0;
+    for (int round = 0; round <= o.refinements; ++round) {
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                const int f = j * n + i;
+                const Eigen::Vector3d g(origin.x() + (i + 0.5) * pitch, origin.y() + (j + 0.5) * pitch, -t[f]);
+                Eigen::Vector3d incident(0.0, 0.0, -1.0);
+                if (o.light.point)
+                    incident = (o.reflective ? g - o.light.position_mm
+                                             : g - flatFaceEntry(o.light.position_mm, g, o.ior)).normalized();
+                const Eigen::Vector3d outgoing = (wall[f] - g).normalized();
+                Eigen::Vector2d grad;
+                if (!facetGradient(incident, outgoing, o.ior, o.reflective, grad)) {
+                    std::ostringstream msg;
+                    msg << "the kernel at (" << kernel.mean_mm.x() << ", " << kernel.mean_mm.y()
+                        << ") mm cannot be reached from the patch at (" << centre.x() << ", " << centre.y()
+                        << ") mm: the deviation exceeds what " << (o.reflective ? "a mirror" : "the glass") << " can give";
+                    throw InputError(msg.str());
+                }
+                gx[f] = grad.x();
+                gy[f] = grad.y();
+            }
+        residual = integrator->integrate(gx, gy, pitch, h);
+        const double lowest = *std::min_element(h.begin(), h.end());
+        for (int f = 0; f < count; ++f) t[f] = o.base_thickness_mm + (h[f] - lowest);
+    }
+
+    Micropatch out;
+    Surface& s = out.surface;
+    s.nx = s.ny = n;
+    s.pixel_mm = pitch;
+    s.origin_mm = origin;
+    s.thickness_mm.assign(t.begin(), t.end());
+    s.base_thickness_mm = o.base_thickness_mm;
+    s.ior = o.ior;
+    s.distance_mm = o.distance_mm;
+    s.reflective = o.reflective;
+    out.residual_rms = residual;
+    const auto [lo, hi] = std::minmax_element(t.begin(), t.end());
+    out.height_range_mm = *hi - *lo;
+    return out;
+}
+
+}  // namespace caustic
