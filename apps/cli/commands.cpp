@@ -9,6 +9,7 @@
 
 #include "caustic/core/error.h"
 #include "cli/decompose_command.h"
+#include "cli/patch_command.h"
 
 namespace caustic::cli {
 namespace {
@@ -40,6 +41,9 @@ int run(int argc, char** argv) {
     DecomposeCommand decompose;
     bool decompose_selected = false;
     addDecomposeCommand(app, decompose, decompose_selected);
+    PatchCommand patch;
+    bool patch_selected = false;
+    addPatchCommand(app, patch, patch_selected);
 
     try {
         app.parse(argc, argv);
@@ -54,6 +58,7 @@ int run(int argc, char** argv) {
     setUpLogging(verbose, quiet);
     try {
         if (decompose_selected) runDecompose(decompose, !quiet);
+        if (patch_selected) runPatch(patch);
         return 0;
     } catch (const InputError& e) {
         std::fprintf(stderr, "caustic: error: %s\n", oneLine(e.what()).c_str());

@@ -7,7 +7,10 @@
 
 #include "caustic/core/error.h"
 #include "caustic/core/mixture_io.h"
+#include "caustic/core/surface.h"
 #include "cli/job_config.h"
+#include "cli/material_config.h"
+#include "cli/parse.h"
 #include "test_support.h"
 
 namespace caustic {
@@ -154,6 +157,55 @@ TEST(CliBadInput, MissingArgumentsAndUnknownCommand) {
         EXPECT_EQ(test::countLines(r.err), 1) << args << ": " << r.err;
     }
     EXPECT_TRUE(dir.files().empty());
+}
+
+TEST(MaterialConfig, PmmaFileEqualsTheBuiltInDefault) {
+    EXPECT_EQ(cli::readMaterial(std::string(CAUSTIC_SOURCE_DIR) + "/configs/materials/pmma.toml").ior,
+              cli::Material{}.ior);
+    TempDir dir;
+    test::writeBytes(dir / "m.toml", "[material]\nior = 0.9\n");
+    EXPECT_THROW(cli::readMaterial(dir / "m.toml"), InputError);
+    test::writeBytes(dir / "m.toml", "[material]\nior = 1.5\ncolour = 3\n");
+    EXPECT_THROW(cli::readMaterial(dir / "m.toml"), InputError);
+}
+
+TEST(Parse, CommaSeparatedNumbers) {
+    EXPECT_EQ(cli::parseNumbers("1.5,-2", 2, "--x"), (std::vector<double>{1.5, -2.0}));
+    EXPECT_EQ(cli::parseNumbers(" 1, 2 ,3", 3, "--x"), (std::vector<double>{1.0, 2.0, 3.0}));
+    for (const char* bad : {"1", "1,2,3", "1,,2", "a,b", "1,2,", "1,nan", "1,2x"})
+        EXPECT_THROW(cli::parseNumbers(bad, 2, "--x"), InputError) << bad;
+}
+
+TEST(CliPatch, WritesASurfaceThatReadsBack) {
+    TempDir dir;
+    const auto r = runCaustic("patch --mean-mm 5,-3 --cov-mm2 1.44,0.3,0.36 --facets 60 -o '" +
+                                  (dir / "p.pfm").string() + "'",
+                              dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(dir.files(), (std::vector<std::string>{"p.json", "p.pfm", "p.png"}));
+    const Surface s = readSurface(dir / "p.pfm");
+    EXPECT_EQ(s.nx, 60);
+    EXPECT_NEAR(s.widthMm(), 2.8, 1e-12);
+    EXPECT_NEAR(s.origin_mm.x(), -1.4, 1e-12);
+    EXPECT_EQ(s.ior, 1.49);
+}
+
+TEST(CliPatch, BadInput) {
+    auto refused = [](const std::string& args, const std::string& fragment) {
+        TempDir dir;
+        const auto r = runCaustic("patch " + args + " -o '" + (dir / "out/p.pfm").string() + "'", dir.path());
+        EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+        EXPECT_EQ(test::countLines(r.err), 1) << r.err;
+        EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+        EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+    };
+    refused("--mean-mm 0,0 --cov-mm2 1,2,1", "positive definite");
+    refused("--mean-mm 0,0 --cov-mm2 1,0", "--cov-mm2");
+    refused("--mean-mm 0 --cov-mm2 1,0,1", "--mean-mm");
+    refused("--mean-mm 0,0 --cov-mm2 1,0,1 --distance-mm 0", "distance");
+    refused("--mean-mm 0,0 --cov-mm2 1,0,1 --distance-mm -5", "distance");
+    refused("--mean-mm 0,0 --cov-mm2 1,0,1 --light-mm 0,0,-100", "above");
+    refused("--mean-mm 900,0 --cov-mm2 1,0,1", "cannot be reached");
 }
 
 }  // namespace
