@@ -7,6 +7,8 @@
 PACKAGES := cmake make g++ pkg-config \
 	libeigen3-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev libtomlplusplus-dev \
 	libstb-dev libpng-dev zlib1g-dev libfftw3-dev libgtest-dev libgmock-dev
+# Only for `make bench`'s index comparison (bench/bench_em_index.cpp).
+BENCH_PACKAGES := libcgal-dev
 # Only to regenerate test fixtures (tests/fixtures/make_*.py), not to run the tests.
 FIXTURE_PACKAGES := python3-skimage python3-numpy python3-scipy
 
@@ -15,7 +17,7 @@ BUILD := build/release
 ASAN_BUILD := build/asan
 CAUSTIC := $(BUILD)/apps/caustic
 
-.PHONY: demo test test-sanitize deps fixture-deps build bench fixtures clean
+.PHONY: demo test test-sanitize deps fixture-deps bench-deps build bench fixtures clean
 
 define install_missing
 	@missing=""; for p in $(1); do \
@@ -35,6 +37,9 @@ deps:
 fixture-deps:
 	$(call install_missing,$(FIXTURE_PACKAGES))
 
+bench-deps:
+	$(call install_missing,$(BENCH_PACKAGES))
+
 build: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD) -j$(JOBS)
@@ -52,8 +57,9 @@ test-sanitize: deps
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j$(JOBS)
 
-bench: build
+bench: bench-deps build
 	$(BUILD)/bench/bench_decompose examples/camera.png
+	$(BUILD)/bench/bench_em_index examples/camera.png
 
 fixtures: fixture-deps
 	/usr/bin/python3 tests/fixtures/make_metric_fixtures.py

@@ -212,86 +212,22 @@ SparseEm::SparseEm(std::span<const Eigen::Vector2f> samples, std::vector<Gaussia
 }
 
 void SparseEm::buildIndex() {
-    const int m = static_cast<int>(kernels_.size());
     // The E step measures offsets from single-precision means; holding the means
     // at single precision makes the M step's update exact about them.
     for (Gaussian& g : kernels_) g.mean_mm = g.mean_mm.cast<float>().cast<double>();
-    const double c = options_.cutoff;
-    std::vector<double> hx(m), hy(m), reach(m);
-    for (int j = 0; j < m; ++j) {
-        hx[j] = c * std::sqrt(kernels_[j].cov_mm2(0, 0));
-        hy[j] = c * std::sqrt(kernels_[j].cov_mm2(1, 1));
-        reach[j] = std::max(hx[j], hy[j]);
-    }
-    std::nth_element(reach.begin(), reach.begin() + m / 2, reach.end());
-    const Eigen::Vector2d extent = (hi_ - lo_).cwiseMax(1e-9);
-    Index& ix = index_;
-    ix.cell = std::max(options_.cell_factor * reach[m / 2], 1e-9);
-    // At most about 4 M cells, whatever the kernels do.
-    ix.cell = std::max(ix.cell, std::sqrt(extent.x() * extent.y() / 4.0e6));
-    ix.nx = static_cast<int>(extent.x() / ix.cell) + 1;
-    ix.ny = static_cast<int>(extent.y() / ix.cell) + 1;
-
-    struct Range {
-        int x0, x1, y0, y1;
-    };
-    std::vector<Range> ranges(m);
-    const std::size_t cells = static_cast<std::size_t>(ix.nx) * ix.ny;
-    ix.start.assign(cells + 1, 0);
-    for (int j = 0; j < m; ++j) {
-        const Eigen::Vector2d& mu = kernels_[j].mean_mm;
-        auto cellOf = [&](double v, double lo, int count) {
-            return static_cast<int>(std::clamp(std::floor((v - lo) / ix.cell), -1.0, double(count)));
-        };
-        Range r{cellOf(mu.x() - hx[j], lo_.x(), ix.nx), cellOf(mu.x() + hx[j], lo_.x(), ix.nx),
-                cellOf(mu.y() - hy[j], lo_.y(), ix.ny), cellOf(mu.y() + hy[j], lo_.y(), ix.ny)};
-        r.x0 = std::max(r.x0, 0);
-        r.y0 = std::max(r.y0, 0);
-        r.x1 = std::min(r.x1, ix.nx - 1);
-        r.y1 = std::min(r.y1, ix.ny - 1);
-        ranges[j] = r;
-        for (int y = r.y0; y <= r.y1; ++y)
-            for (int x = r.x0; x <= r.x1; ++x) ++ix.start[static_cast<std::size_t>(y) * ix.nx + x + 1];
-    }
-    ix.max_per_cell = 0;
-    for (std::size_t k = 1; k <= cells; ++k) {
-        ix.max_per_cell = std::max<std::size_t>(ix.max_per_cell, ix.start[k]);
-        ix.start[k] += ix.start[k - 1];
-    }
-    const std::size_t entries = ix.start[cells];
-    ix.kernel.resize(entries);
-    for (auto* v : {&ix.mx, &ix.my, &ix.ia, &ix.ib2, &ix.ic, &ix.norm}) v->resize(entries);
-    std::vector<int> fill(ix.start.begin(), ix.start.end() - 1);
-    for (int j = 0; j < m; ++j) {
-        const KernelTerms t = kernelTerms(kernels_[j]);
-        const Range& r = ranges[j];
-        for (int y = r.y0; y <= r.y1; ++y)
-            for (int x = r.x0; x <= r.x1; ++x) {
-                const int e = fill[static_cast<std::size_t>(y) * ix.nx + x]++;
-                ix.kernel[e] = j;
-                ix.mx[e] = static_cast<float>(kernels_[j].mean_mm.x());
-                ix.my[e] = static_cast<float>(kernels_[j].mean_mm.y());
-                ix.ia[e] = static_cast<float>(t.ia);
-                ix.ib2[e] = static_cast<float>(2.0 * t.ib);
-                ix.ic[e] = static_cast<float>(t.ic);
-                ix.norm[e] = static_cast<float>(std::exp(t.log_norm));
-            }
-    }
+    index_ = buildKernelGrid(kernels_, lo_, hi_, options_.cutoff, options_.cell_factor);
 }
 
 EmIterationStats SparseEm::pass(bool update) {
     const auto t0 = std::chrono::steady_clock::now();
     buildIndex();
-    const Index& ix = index_;
+    const KernelGrid& ix = index_;
     const float c2 = static_cast<float>(options_.cutoff * options_.cutoff);
-    const double inv_cell = 1.0 / ix.cell;
     // Per sample: the quadratic forms of every candidate in one vectorisable
     // loop, then the kernel values (zero beyond the cut-off) in another, then a
     // branch-free compaction of the kernels that see the sample.
     auto visit = [&](float x, float y, float* v, Active* out) -> std::pair<int, int> {
-        const int cx = std::min(static_cast<int>((x - lo_.x()) * inv_cell), ix.nx - 1);
-        const int cy = std::min(static_cast<int>((y - lo_.y()) * inv_cell), ix.ny - 1);
-        const std::size_t cell = static_cast<std::size_t>(cy) * ix.nx + cx;
+        const std::size_t cell = ix.cellOf(x, y);
         const int begin = ix.start[cell], count = ix.start[cell + 1] - begin;
         const float *mx = ix.mx.data() + begin, *my = ix.my.data() + begin;
         const int* kernel = ix.kernel.data() + begin;

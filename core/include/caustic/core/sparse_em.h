@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "caustic/core/gaussian_mixture.h"
+#include "caustic/core/kernel_grid.h"
 
 namespace caustic {
 
@@ -54,19 +55,7 @@ class SparseEm {
     EmOptions options_;
     Eigen::Vector2d lo_, hi_;  // bounding box of the samples
 
-    // Uniform grid over the samples' box; cell c lists (in SoA form, with each
-    // kernel's parameters copied in, so a sample streams through one contiguous
-    // run) every kernel whose cut-off ellipse's bounding box overlaps c.
-    struct Index {
-        double cell = 1.0;
-        int nx = 1, ny = 1;
-        std::size_t max_per_cell = 0;
-        std::vector<int> start;
-        std::vector<int> kernel;
-        // Single precision: sample positions are floats, and the cut-off test and
-        // kernel values need no more; sums are accumulated in double.
-        std::vector<float> mx, my, ia, ib2, ic, norm;
-    } index_;
+    KernelGrid index_;
 
     int blocks_ = 1;
     std::vector<double> accumulators_;  // blocks x kernels x 6
