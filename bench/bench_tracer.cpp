@@ -69,17 +69,25 @@ int main(int argc, char** argv) {
     const double pixel = 0.02;
     const Surface slab = makeSlab(n, n, pixel, 3.0);
     const Surface bump = bumpy(n, pixel);
+    Surface mirror = bump;
+    mirror.reflective = true;
+    double steepest = 0.0;
+    for (int j = 0; j + 1 < n; j += 7)
+        for (int i = 0; i + 1 < n; ++i)
+            steepest = std::max(steepest, std::hypot(bump.at(i + 1, j) - bump.at(i, j), bump.at(i, j + 1) - bump.at(i, j)) / pixel);
     const std::int64_t big = quick ? 20'000'000 : 100'000'000, small = quick ? 4'000'000 : 20'000'000;
 
-    std::printf("surface %d x %d at %.2f mm (%.1f mm square); wall %d x %d at 0.1 mm, 250 mm away; %d threads; "
-                "median of %d runs\n\n",
-                n, n, pixel, n * pixel, 896, 896, omp_get_max_threads(), runs);
+    std::printf("surface %d x %d at %.2f mm (%.1f mm square), bumpy one's steepest slope %.3f; wall %d x %d at 0.1 mm, "
+                "250 mm away; %d threads; median of %d runs\n\n",
+                n, n, pixel, n * pixel, steepest, 896, 896, omp_get_max_threads(), runs);
     std::printf("| light | surface | Fresnel | photons | s (median) | Mphotons/s (median) | min / max Mphotons/s | "
                 "on / off / TIR / lost %% |\n|---|---|---|---|---|---|---|---|\n");
+    const char* point = "point, 1 m above the centre";
     const std::vector<Row> rows = {
-        {"collimated", &bump, false, false, big},  {"collimated", &slab, false, false, big},
-        {"collimated", &bump, false, true, big},   {"point (0,0,1000) from the centre", &bump, true, false, small},
-        {"point (0,0,1000) from the centre", &slab, true, false, small},
+        {"collimated", &bump, false, false, big}, {"collimated", &slab, false, false, big},
+        {"collimated", &bump, false, true, big},  {"collimated", &mirror, false, false, big},
+        {point, &bump, true, false, small},       {point, &slab, true, false, small},
+        {point, &mirror, true, false, small},
     };
     for (const Row& r : rows) {
         TraceOptions o;
@@ -99,7 +107,8 @@ int main(int argc, char** argv) {
         const PhotonAccounting& a = last.accounting;
         const double t = 100.0 / a.traced;
         std::printf("| %s | %s | %s | %lld | %.3f | **%.1f** | %.1f / %.1f | %.2f / %.2f / %.3f / %.3f |\n", r.name,
-                    r.surface == &slab ? "slab" : "bumpy, slopes ~0.1", r.fresnel ? "yes" : "no",
+                    r.surface == &slab ? "slab" : r.surface == &mirror ? "bumpy mirror" : "bumpy lens",
+                    r.fresnel ? "yes" : "no",
                     (long long)a.traced, median(secs), median(rate) / 1e6,
                     *std::min_element(rate.begin(), rate.end()) / 1e6,
                     *std::max_element(rate.begin(), rate.end()) / 1e6, a.on_image * t, a.off_image * t,
