@@ -10,6 +10,7 @@
 #include "caustic/core/error.h"
 #include "cli/decompose_command.h"
 #include "cli/patch_command.h"
+#include "cli/simulate_command.h"
 
 namespace caustic::cli {
 namespace {
@@ -44,6 +45,9 @@ int run(int argc, char** argv) {
     PatchCommand patch;
     bool patch_selected = false;
     addPatchCommand(app, patch, patch_selected);
+    SimulateCommand simulate;
+    bool simulate_selected = false;
+    addSimulateCommand(app, simulate, simulate_selected);
 
     try {
         app.parse(argc, argv);
@@ -59,6 +63,7 @@ int run(int argc, char** argv) {
     try {
         if (decompose_selected) runDecompose(decompose, !quiet);
         if (patch_selected) runPatch(patch);
+        if (simulate_selected) runSimulate(simulate, !quiet);
         return 0;
     } catch (const InputError& e) {
         std::fprintf(stderr, "caustic: error: %s\n", oneLine(e.what()).c_str());
