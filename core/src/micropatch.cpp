@@ -8,6 +8,7 @@
 #include <string>
 
 #include "caustic/core/error.h"
+#include "caustic/core/photon_tracer.h"
 
 namespace caustic {
 
@@ -117,18 +118,18 @@ void validate(const Gaussian& kernel, const MicropatchOptions& o) {
     if (o.light.point && (!o.light.position_mm.allFinite() || !(o.light.position_mm.z() > 0.0)))
         throw InputError("a point light must be above the lens (z > 0), got z = " + number(o.light.position_mm.z()) + " mm");
     if (o.refinements < 0 || o.refinements > 10) throw InputError("refinements must be in [0, 10]");
+    if (o.moment_corrections < 0 || o.moment_corrections > 10) throw InputError("moment corrections must be in [0, 10]");
+    if (o.moment_corrections > 0 && o.correction_photons < 1000)
+        throw InputError("correction photons must be at least 1000, got " + std::to_string(o.correction_photons));
 }
 
 }  // namespace
 
-Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centre, const MicropatchOptions& o,
-                            const GradientIntegrator* integrator) {
-    validate(kernel, o);
-    std::unique_ptr<GradientIntegrator> own;
-    if (!integrator || integrator->nx() != o.facets || integrator->ny() != o.facets) {
-        own = std::make_unique<GradientIntegrator>(o.facets, o.facets);
-        integrator = own.get();
-    }
+namespace {
+
+// The open-loop design of OPTICS.md §4 for `kernel`.
+Micropatch designOnce(const Gaussian& kernel, const Eigen::Vector2d& centre, const MicropatchOptions& o,
+                      const GradientIntegrator* integrator) {
     const int n = o.facets, count = n * n;
     const double pitch = o.size_mm / n;
     const Eigen::Vector2d origin = centre - Eigen::Vector2d::Constant(0.5 * o.size_mm);
@@ -185,7 +186,61 @@ Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centr
     out.residual_rms = residual;
     const auto [lo, hi] = std::minmax_element(t.begin(), t.end());
     out.height_range_mm = *hi - *lo;
+    out.designed = kernel;
     return out;
+}
+
+TraceResult traceAlone(const Micropatch& patch, const MicropatchOptions& o) {
+    TraceOptions t;
+    t.photons = o.correction_photons;
+    t.seed = 0x5eed;
+    t.point_light = o.light.point;
+    t.light_mm = o.light.position_mm;
+    t.wall.pixel_mm = std::max(o.size_mm, 1e-9);  // only the moments are used
+    t.wall.nx = t.wall.ny = 1;
+    if (o.light.point) {
+        // A lone patch inside a larger block: its milled face is lit through
+        // the flat face beyond its own footprint, up to the lateral run of the
+        // steepest ray through the thickest glass (air's angle bounds glass's).
+        const auto [lo, hi] = std::minmax_element(patch.surface.thickness_mm.begin(), patch.surface.thickness_mm.end());
+        (void)lo;
+        const Eigen::Vector2d centre = patch.surface.origin_mm + Eigen::Vector2d::Constant(0.5 * o.size_mm);
+        const double reach = (o.light.position_mm.head<2>() - centre).norm() + o.size_mm;
+        t.emission_margin_mm = 1.5 * double(*hi) * reach / o.light.position_mm.z() + 2.0 * patch.surface.pixel_mm;
+    }
+    return tracePhotons(patch.surface, t);
+}
+
+}  // namespace
+
+Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centre, const MicropatchOptions& o,
+                            const GradientIntegrator* integrator) {
+    validate(kernel, o);
+    std::unique_ptr<GradientIntegrator> own;
+    if (!integrator || integrator->nx() != o.facets || integrator->ny() != o.facets) {
+        own = std::make_unique<GradientIntegrator>(o.facets, o.facets);
+        integrator = own.get();
+    }
+    Gaussian design = kernel;
+    Micropatch patch = designOnce(design, centre, o, integrator);
+    for (int round = 0; round < o.moment_corrections; ++round) {
+        const TraceResult r = traceAlone(patch, o);
+        // Shift the design by what the caustic missed; stop if that would leave
+        // the covariance indefinite (a kernel far too small to design).
+        Gaussian next = design;
+        next.mean_mm += kernel.mean_mm - r.mean_mm;
+        next.cov_mm2 += kernel.cov_mm2 - r.cov_mm2;
+        next.cov_mm2 = 0.5 * (next.cov_mm2 + next.cov_mm2.transpose()).eval();
+        if (!(eigenSymmetric2(next.cov_mm2).lambda_min > 0.0)) break;
+        design = next;
+        patch = designOnce(design, centre, o, integrator);
+    }
+    if (o.moment_corrections > 0) {
+        const TraceResult r = traceAlone(patch, o);
+        patch.traced_mean_mm = r.mean_mm;
+        patch.traced_cov_mm2 = r.cov_mm2;
+    }
+    return patch;
 }
 
 }  // namespace caustic

@@ -185,10 +185,12 @@ TEST(Micropatch, TheSameGeometryInMetresGivesTheSameLens) {
     m.base_thickness_mm = mm.base_thickness_mm * 1e-3;
     const Micropatch a = designMicropatch(kernel(12, -7, 1.2, 0.4, 0.5), Eigen::Vector2d(3, 1), mm);
     const Micropatch b = designMicropatch(kernel(12e-3, -7e-3, 1.2e-6, 0.4e-6, 0.5e-6), Eigen::Vector2d(3e-3, 1e-3), m);
-    EXPECT_NEAR(b.height_range_mm, a.height_range_mm * 1e-3, 1e-9 * a.height_range_mm);
-    EXPECT_NEAR(b.residual_rms, a.residual_rms, 1e-9);
+    // Thickness is stored in single precision and the corrections trace it, so
+    // agreement is to float rounding (1e-7 relative), not to the last bit.
+    EXPECT_NEAR(b.height_range_mm, a.height_range_mm * 1e-3, 1e-6 * a.height_range_mm * 1e-3);
+    EXPECT_NEAR(b.residual_rms, a.residual_rms, 1e-6 * a.residual_rms);
     for (std::size_t k = 0; k < a.surface.thickness_mm.size(); k += 97)
-        EXPECT_NEAR(b.surface.thickness_mm[k], a.surface.thickness_mm[k] * 1e-3, 1e-6 * 1e-3);
+        EXPECT_NEAR(b.surface.thickness_mm[k], a.surface.thickness_mm[k] * 1e-3, 3e-6 * 1e-3);
 }
 
 TEST(MicropatchBadInput, RefusesWhatNoPatchCanDo) {
