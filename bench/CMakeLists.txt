@@ -3,6 +3,8 @@ add_executable(bench_decompose bench_decompose.cpp)
 target_link_libraries(bench_decompose PRIVATE caustic::core OpenMP::OpenMP_CXX)
 add_executable(bench_tracer bench_tracer.cpp)
 target_link_libraries(bench_tracer PRIVATE caustic::core OpenMP::OpenMP_CXX)
+add_executable(bench_micropatch bench_micropatch.cpp)
+target_link_libraries(bench_micropatch PRIVATE caustic::core OpenMP::OpenMP_CXX)
 
 # The EM index against a CGAL kd-tree: only where CGAL is installed (`make bench` installs it).
 find_package(CGAL QUIET CONFIG)

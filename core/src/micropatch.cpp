@@ -66,30 +66,27 @@ bool facetGradient(const Eigen::Vector3d& incident, const Eigen::Vector3d& outgo
 Eigen::Vector3d flatFaceEntry(const Eigen::Vector3d& light, const Eigen::Vector3d& g, double ior) {
     // In the vertical plane through the light and g: the crossing at horizontal
     // distance a from the light's foot satisfies sin(air) = ior sin(glass):
-    // F(a) = a / |(a, h_air)| - ior (d - a) / |(d - a, h_glass)|, increasing in a.
+    // F(a) = a / |(a, h_air)| - ior (d - a) / |(d - a, h_glass)|, increasing in a,
+    // solved by Newton's method inside a shrinking bracket.
     const Eigen::Vector2d foot = light.head<2>(), target = g.head<2>();
     const double d = (target - foot).norm();
     const double h_air = light.z(), h_glass = -g.z();
     if (d <= 1e-15 * (h_air + h_glass)) return {foot.x(), foot.y(), 0.0};
-    auto f = [&](double a) {
-        return a / std::hypot(a, h_air) - ior * (d - a) / std::hypot(d - a, h_glass);
-    };
-    auto df = [&](double a) {
-        const double ra = std::hypot(a, h_air), rg = std::hypot(d - a, h_glass);
-        return h_air * h_air / (ra * ra * ra) + ior * h_glass * h_glass / (rg * rg * rg);
-    };
+    const double ha2 = h_air * h_air, hg2 = h_glass * h_glass;
     double lo = 0.0, hi = d;
     double a = d * h_air / (h_air + h_glass);  // the unrefracted straight line
-    for (int iter = 0; iter < 100; ++iter) {
-        const double v = f(a);
+    for (int iter = 0; iter < 60; ++iter) {
+        const double ra = std::sqrt(a * a + ha2), rg = std::sqrt((d - a) * (d - a) + hg2);
+        const double v = a / ra - ior * (d - a) / rg;
         if (v > 0.0) hi = a; else lo = a;
-        double next = a - v / df(a);
-        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // Newton left the bracket: bisect
-        if (std::abs(next - a) <= 1e-15 * d) {
-            a = next;
+        const double step = v / (ha2 / (ra * ra * ra) + ior * hg2 / (rg * rg * rg));
+        // Newton converges quadratically; a few ulps of d is as close as rounding allows.
+        if (std::abs(step) <= 4e-16 * d || hi - lo <= 4e-16 * d) {
+            a -= step;
             break;
         }
-        a = next;
+        a -= step;
+        if (!(a > lo && a < hi)) a = 0.5 * (lo + hi);  // Newton left the bracket: bisect
     }
     const Eigen::Vector2d p = foot + (target - foot) * (a / d);
     return {p.x(), p.y(), 0.0};
