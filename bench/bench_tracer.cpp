@@ -1,13 +1,14 @@
 // Timed runs of the photon tracer, printed as Markdown for bench/RESULTS.md.
 //
-//   bench_tracer [--quick] [--runs K]
+//   bench_tracer [--quick] [--runs K] [--normals smooth|bilinear|both]
 //
 // The surface is the paper's lens size: 4480 x 4480 samples at 0.02 mm (89.6 mm
 // square, 80 MB of floats), either a slab or a smooth bumpy field with slopes
 // of about 0.1 (a sum of incommensurate sine products, like a field of
 // micropatches). The wall is the footprint at 0.1 mm (896 x 896 pixels), 250 mm
 // away. Each row is the median of K runs in this process (the first run, which
-// also pages the surface in, is not counted).
+// also pages the surface in, is not counted), for each way of interpolating the
+// surface (TraceOptions::normals; both by default).
 #include <omp.h>
 
 #include <algorithm>
@@ -60,9 +61,21 @@ struct Row {
 int main(int argc, char** argv) {
     bool quick = false;
     int runs = 5;
+    std::vector<SurfaceNormals> modes = {SurfaceNormals::smooth, SurfaceNormals::bilinear};
     for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--quick")) quick = true;
-        else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+        if (!std::strcmp(argv[i], "--quick")) {
+            quick = true;
+        } else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) {
+            runs = std::max(1, std::atoi(argv[++i]));
+        } else if (!std::strcmp(argv[i], "--normals") && i + 1 < argc &&
+                   (!std::strcmp(argv[i + 1], "both") || !std::strcmp(argv[i + 1], "smooth") ||
+                    !std::strcmp(argv[i + 1], "bilinear"))) {
+            const std::string m = argv[++i];
+            if (m != "both") modes = {parseSurfaceNormals(m)};
+        } else {
+            std::fprintf(stderr, "usage: bench_tracer [--quick] [--runs K] [--normals smooth|bilinear|both]\n");
+            return 2;
+        }
     }
     if (quick) runs = std::min(runs, 3);
     const int n = 4480;
@@ -80,8 +93,8 @@ int main(int argc, char** argv) {
     std::printf("surface %d x %d at %.2f mm (%.1f mm square), bumpy one's steepest slope %.3f; wall %d x %d at 0.1 mm, "
                 "250 mm away; %d threads; median of %d runs\n\n",
                 n, n, pixel, n * pixel, steepest, 896, 896, omp_get_max_threads(), runs);
-    std::printf("| light | surface | Fresnel | photons | s (median) | Mphotons/s (median) | min / max Mphotons/s | "
-                "on / off / TIR / lost %% |\n|---|---|---|---|---|---|---|---|\n");
+    std::printf("| light | surface | normals | Fresnel | photons | s (median) | Mphotons/s (median) | min / max Mphotons/s | "
+                "on / off / TIR / lost %% |\n|---|---|---|---|---|---|---|---|---|\n");
     const char* point = "point, 1 m above the centre";
     const std::vector<Row> rows = {
         {"collimated", &bump, false, false, big}, {"collimated", &slab, false, false, big},
@@ -90,30 +103,32 @@ int main(int argc, char** argv) {
         {point, &mirror, true, false, small},
     };
     for (const Row& r : rows) {
-        TraceOptions o;
-        o.photons = r.photons;
-        o.point_light = r.point;
-        o.fresnel = r.fresnel;
-        o.light_mm = Eigen::Vector3d(0.5 * n * pixel, 0.5 * n * pixel, 1000.0);
-        o.wall.pixel_mm = 0.1;
-        std::vector<double> rate, secs;
-        TraceResult last;
-        for (int k = 0; k <= runs; ++k) {
-            last = tracePhotons(*r.surface, o);
-            if (k == 0) continue;  // warm-up: pages in the surface, sizes the allocator
-            rate.push_back(last.photons_per_second);
-            secs.push_back(last.seconds);
+        for (const SurfaceNormals mode : modes) {
+            TraceOptions o;
+            o.normals = mode;
+            o.photons = r.photons;
+            o.point_light = r.point;
+            o.fresnel = r.fresnel;
+            o.light_mm = Eigen::Vector3d(0.5 * n * pixel, 0.5 * n * pixel, 1000.0);
+            o.wall.pixel_mm = 0.1;
+            std::vector<double> rate, secs;
+            TraceResult last;
+            for (int k = 0; k <= runs; ++k) {
+                last = tracePhotons(*r.surface, o);
+                if (k == 0) continue;  // warm-up: pages in the surface, sizes the allocator
+                rate.push_back(last.photons_per_second);
+                secs.push_back(last.seconds);
+            }
+            const PhotonAccounting& a = last.accounting;
+            const double t = 100.0 / a.traced;
+            std::printf("| %s | %s | %s | %s | %lld | %.3f | **%.1f** | %.1f / %.1f | %.2f / %.2f / %.3f / %.3f |\n",
+                        r.name, r.surface == &slab ? "slab" : r.surface == &mirror ? "bumpy mirror" : "bumpy lens",
+                        toString(mode), r.fresnel ? "yes" : "no", (long long)a.traced, median(secs), median(rate) / 1e6,
+                        *std::min_element(rate.begin(), rate.end()) / 1e6,
+                        *std::max_element(rate.begin(), rate.end()) / 1e6, a.on_image * t, a.off_image * t,
+                        a.total_internal_reflection * t, a.lost * t);
+            std::fflush(stdout);
         }
-        const PhotonAccounting& a = last.accounting;
-        const double t = 100.0 / a.traced;
-        std::printf("| %s | %s | %s | %lld | %.3f | **%.1f** | %.1f / %.1f | %.2f / %.2f / %.3f / %.3f |\n", r.name,
-                    r.surface == &slab ? "slab" : r.surface == &mirror ? "bumpy mirror" : "bumpy lens",
-                    r.fresnel ? "yes" : "no",
-                    (long long)a.traced, median(secs), median(rate) / 1e6,
-                    *std::min_element(rate.begin(), rate.end()) / 1e6,
-                    *std::max_element(rate.begin(), rate.end()) / 1e6, a.on_image * t, a.off_image * t,
-                    a.total_internal_reflection * t, a.lost * t);
-        std::fflush(stdout);
     }
     return 0;
 }

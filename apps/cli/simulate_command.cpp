@@ -93,6 +93,9 @@ void addSimulateCommand(CLI::App& app, SimulateCommand& c, bool& selected) {
     CLI::Option* pixel = sub->add_option("--pixel-mm", c.pixel_mm, "Wall pixel, mm (default 0.1)");
     sub->add_option("--seed", c.seed, "Random seed (default 1)");
     sub->add_flag("--fresnel", c.fresnel, "Fresnel transmittance at both faces of a lens");
+    sub->add_option("--normals", c.normals,
+                    "The milled face between the samples: smooth (C1 bicubic, the default: a polished lens) or "
+                    "bilinear (its normal jumps at every cell edge)");
     sub->add_option("--light-mm", c.light_mm, "Point light X,Y,Z in mm, above the flat face (default: collimated from +z)")
         ->delimiter(',')
         ->expected(3);
@@ -129,12 +132,15 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
         throw InputError("--light-mm takes X,Y,Z (three numbers), got " + std::to_string(c.light_mm.size()));
     if (!c.wall_mm.empty() && c.wall_mm.size() != 4)
         throw InputError("--wall-mm takes X0,Y0,X1,Y1 (four numbers), got " + std::to_string(c.wall_mm.size()));
+    if (c.normals != "smooth" && c.normals != "bilinear")
+        throw InputError("--normals must be smooth or bilinear, got '" + c.normals + "'");
 
     const Surface surface = readSurface(c.surface);
     TraceOptions o;
     o.photons = c.photons;
     o.seed = c.seed;
     o.fresnel = c.fresnel;
+    o.normals = parseSurfaceNormals(c.normals);
     if (c.distance_mm) o.distance_mm = *c.distance_mm;
     if (!c.light_mm.empty()) {
         o.point_light = true;
@@ -193,6 +199,7 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
         j["seed"] = c.seed;
         j["distance_mm"] = r.distance_mm;
         j["fresnel"] = c.fresnel;
+        j["normals"] = toString(o.normals);
         j["reflective"] = surface.reflective;
         if (o.point_light) j["light"] = {{"type", "point"}, {"position_mm", {o.light_mm.x(), o.light_mm.y(), o.light_mm.z()}}};
         else j["light"] = {{"type", "collimated"}};

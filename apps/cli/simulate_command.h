@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -20,6 +21,7 @@ struct SimulateCommand {
     double pixel_mm = 0.1;              // wall pixel, without a target
     std::uint64_t seed = 1;
     bool fresnel = false;
+    std::string normals = "smooth";  // the milled face between samples: smooth (C1) or bilinear
     std::vector<double> light_mm;  // x, y, z of a point light; empty: collimated
     std::vector<double> wall_mm;   // x0, y0, x1, y1 of the wall rectangle; empty: the lens's footprint
     std::optional<std::filesystem::path> target;    // picture laid on the wall, centred under the lens

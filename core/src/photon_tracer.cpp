@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -26,10 +27,46 @@ std::string str(double v) {
     return s.str();
 }
 
-// The thickness map as the tracer reads it: bilinear between sample centres,
-// the edge cells continued linearly to the footprint's edge.
+// Four doubles: one AVX register (two SSE2 ones in the default clones). The
+// smooth surface works on 4 x 4 blocks of samples, a row at a time. Vectors go
+// by reference (by value would change the ABI with AVX), and the helpers are
+// always inlined, so that each clone of a caller gets its instruction set.
+typedef double V4 __attribute__((vector_size(32)));
+typedef long long V4i __attribute__((vector_size(32)));
+
+// Catmull-Rom on the cell from sample i to i + 1 at fraction u: the weights of
+// samples i - 1 .. i + 2 for T, and for dT/du. The cubic Hermite through t[i]
+// and t[i+1] whose slopes there are the central differences; u runs over
+// [-1/2, 3/2] in the edge cells, which continue to the footprint's edge.
+[[gnu::always_inline]] inline void catmullRom(double u, V4& w, V4& slope) {
+    const V4 a = {-0.5, 1.5, -1.5, 0.5}, b = {1.0, -2.5, 2.0, -0.5}, c = {-0.5, 0.0, 0.5, 0.0}, d = {0.0, 1.0, 0.0, 0.0};
+    w = ((a * u + b) * u + c) * u + d;
+    slope = ((3.0 * a) * u + 2.0 * b) * u + c;
+}
+
+// Beyond an edge the missing sample is a ghost continuing the edge linearly,
+// t[-1] = 2 t[0] - t[1] (so a sampled plane stays a plane): its weight moves
+// onto the two samples it is made of, and its tap (clamped to a real sample)
+// carries none.
+[[gnu::always_inline]] inline void foldGhosts(V4& w, bool lo, bool hi) {
+    if (lo) {
+        w[1] += 2.0 * w[0];
+        w[2] -= w[0];
+        w[0] = 0.0;
+    }
+    if (hi) {
+        w[2] += 2.0 * w[3];
+        w[1] -= w[3];
+        w[3] = 0.0;
+    }
+}
+
+// The thickness map as the tracer reads it (SurfaceNormals): bilinear or
+// Catmull-Rom between sample centres, the edge cells continued to the
+// footprint's edge.
 struct Field {
     const float* t = nullptr;
+    bool smooth = true;
     int nx = 0, ny = 0;
     int imax = 0, jmax = 0;  // last cell index (0 when there is a single sample along an axis)
     int di = 0, dj = 0;      // neighbour offsets: 0 along an axis with a single sample
@@ -38,16 +75,18 @@ struct Field {
     double x1 = 0, y1 = 0;   // upper-right corner of the footprint
     double max_slope = 0;    // bound on |grad T| over the footprint
     double t_bound = 0;      // bound on T over the footprint
+    double t_max = 0;        // the largest sample
 
     struct Value {
         double t, gx, gy;
     };
 
-    Value at(double x, double y) const {
+    [[gnu::always_inline]] Value at(double x, double y) const {
         // Continuous sample coordinates (sample (i, j) at (i, j)), kept near the
         // grid so that the conversion to int stays defined far outside it.
         const double a = std::clamp((x - ox) * inv_p - 0.5, -1.0, double(nx));
         const double b = std::clamp((y - oy) * inv_p - 0.5, -1.0, double(ny));
+        if (smooth) return smoothAt(a, b);
         const int i = std::clamp(static_cast<int>(a), 0, imax), j = std::clamp(static_cast<int>(b), 0, jmax);
         const double fu = a - i, fv = b - j;
         const float* r0 = t + static_cast<std::size_t>(j) * nx + i;
@@ -57,11 +96,84 @@ struct Field {
         const double bottom = t00 + fu * dx0, top = t01 + fu * dx1;
         return {bottom + fv * (top - bottom), (dx0 + fv * (dx1 - dx0)) * inv_p, (top - bottom) * inv_p};
     }
+
+    // The Catmull-Rom surface at continuous sample coordinates (a, b) in
+    // [-1, n]: T = sum_rows wy sum_cols wx t, one tensor-product cubic per cell.
+    // The samples are taken relative to the cell's corner t[i, j], so that a
+    // constant gives exactly T = t and zero slope.
+    [[gnu::always_inline]] Value smoothAt(double a, double b) const {
+        const int i = std::clamp(static_cast<int>(a), 0, imax), j = std::clamp(static_cast<int>(b), 0, jmax);
+        const double u = a - i, v = b - j;
+        V4 wx, sx, wy, sy;
+        catmullRom(u, wx, sx);
+        catmullRom(v, wy, sy);
+        const float* corner = t + static_cast<std::ptrdiff_t>(j) * nx + i;
+        const double t0 = *corner;
+        V4 row[4];
+        if (i >= 1 && i + 2 < nx && j >= 1 && j + 2 < ny) {
+            // Inside: rows of four contiguous samples.
+            for (int m = 0; m < 4; ++m) {
+                const float* r = corner + static_cast<std::ptrdiff_t>(m - 1) * nx - 1;
+                row[m] = V4{r[0], r[1], r[2], r[3]} - t0;
+            }
+        } else {
+            // At an edge (or on a surface narrower than four samples): taps
+            // clamped to the samples, the ghosts folded into the weights.
+            foldGhosts(wx, i == 0, i + 2 >= nx);
+            foldGhosts(sx, i == 0, i + 2 >= nx);
+            foldGhosts(wy, j == 0, j + 2 >= ny);
+            foldGhosts(sy, j == 0, j + 2 >= ny);
+            const std::ptrdiff_t cols[4] = {std::max(i - 1, 0) - i, 0, std::min(i + 1, nx - 1) - i,
+                                            std::min(i + 2, nx - 1) - i};
+            const std::ptrdiff_t rows[4] = {std::ptrdiff_t(std::max(j - 1, 0) - j) * nx, 0,
+                                            std::ptrdiff_t(std::min(j + 1, ny - 1) - j) * nx,
+                                            std::ptrdiff_t(std::min(j + 2, ny - 1) - j) * nx};
+            for (int m = 0; m < 4; ++m) {
+                const float* r = corner + rows[m];
+                row[m] = V4{r[cols[0]], r[cols[1]], r[cols[2]], r[cols[3]]} - t0;
+            }
+        }
+        const V4 across = wy[0] * row[0] + wy[1] * row[1] + wy[2] * row[2] + wy[3] * row[3];
+        const V4 slope_y = sy[0] * row[0] + sy[1] * row[1] + sy[2] * row[2] + sy[3] * row[3];
+        // The three dot products at once, each summed as (x0 + x1) + (x2 + x3).
+        const V4 p1 = across * wx, p2 = across * sx, p3 = slope_y * wx;
+        const V4 pairs12 = __builtin_shuffle(p1, p2, V4i{0, 4, 2, 6}) + __builtin_shuffle(p1, p2, V4i{1, 5, 3, 7});
+        const V4 pairs33 = __builtin_shuffle(p3, p3, V4i{0, 4, 2, 6}) + __builtin_shuffle(p3, p3, V4i{1, 5, 3, 7});
+        const V4 sums =
+            __builtin_shuffle(pairs12, pairs33, V4i{0, 1, 4, 5}) + __builtin_shuffle(pairs12, pairs33, V4i{2, 3, 6, 7});
+        return {t0 + sums[0], sums[1] * inv_p, sums[2] * inv_p};
+    }
 };
 
-Field makeField(const Surface& s) {
+// |dT/dx| <= this * max |t[i+1, j] - t[i, j]| / p on the smooth surface, and
+// likewise along y: the largest sum of |weights| of the slope along a row, as
+// applied to the sample differences (sum_k s_k t_k = -sum_{m<3} (s_0 + .. +
+// s_m) (t_{m+1} - t_m), as sum_k s_k = 0), times the largest sum of |weights|
+// across the rows. Over u in [0, 1] with or without ghosts, and the edge
+// strips: u in [-1/2, 0) with the low ghost, (1, 3/2] with the high one.
+double smoothSlopeFactor() {
+    double slope = 0.0, across = 0.0;
+    for (int folds = 0; folds < 4; ++folds)
+        for (int k = 0; k <= 2000; ++k) {
+            const double u = -0.5 + 2.0 * k / 2000;
+            const bool lo = folds & 1, hi = folds & 2;
+            if ((u < 0.0 && !lo) || (u > 1.0 && !hi)) continue;
+            V4 w, s;
+            catmullRom(u, w, s);
+            foldGhosts(w, lo, hi);
+            foldGhosts(s, lo, hi);
+            slope = std::max(slope, std::abs(s[0]) + std::abs(s[0] + s[1]) + std::abs(s[0] + s[1] + s[2]));
+            across = std::max(across, std::abs(w[0]) + std::abs(w[1]) + std::abs(w[2]) + std::abs(w[3]));
+        }
+    // Low-degree polynomials: a grid of 2000 steps misses their maxima by far
+    // less than this margin. (The factor comes out at 1.5 x 2.0 x 1.01.)
+    return 1.01 * slope * across;
+}
+
+Field makeField(const Surface& s, SurfaceNormals normals) {
     Field f;
     f.t = s.thickness_mm.data();
+    f.smooth = normals == SurfaceNormals::smooth;
     f.nx = s.nx;
     f.ny = s.ny;
     f.imax = std::max(s.nx - 2, 0);
@@ -74,30 +186,55 @@ Field makeField(const Surface& s) {
     f.inv_p = 1.0 / s.pixel_mm;
     f.x1 = f.ox + s.widthMm();
     f.y1 = f.oy + s.heightMm();
-    // dT/dx is linear in y alone inside a cell, so it lies between its values
-    // on the sample rows, or on the continued half-rows at the footprint's top
-    // and bottom (1.5 d0 - 0.5 d1); likewise dT/dy.
-    double mx = 0.0, my = 0.0, tmax = 0.0;
+    // The largest sample and sample-to-sample steps. Floats >= 0 order as
+    // their bit patterns do, which makes the maxima integer reductions that
+    // vectorise; the steps, rounded to float, are grown by far more than the
+    // rounding.
+    std::int32_t bt = 0, bx = 0, by = 0;
+#pragma omp parallel for schedule(static) reduction(max : bt, bx, by)
+    for (int j = 0; j < s.ny; ++j) {
+        const float* row = s.thickness_mm.data() + static_cast<std::size_t>(j) * s.nx;
+        const float* up = j + 1 < s.ny ? row + s.nx : row;
+        std::int32_t rt = 0, rx = 0, ry = 0;
+        for (int i = 0; i < s.nx; ++i) {
+            const std::int32_t t = std::bit_cast<std::int32_t>(row[i]);
+            const std::int32_t sy = std::bit_cast<std::int32_t>(std::abs(up[i] - row[i]));
+            rt = rt > t ? rt : t;
+            ry = ry > sy ? ry : sy;
+        }
+        for (int i = 0; i + 1 < s.nx; ++i) {
+            const std::int32_t sx = std::bit_cast<std::int32_t>(std::abs(row[i + 1] - row[i]));
+            rx = rx > sx ? rx : sx;
+        }
+        bt = std::max(bt, rt);
+        bx = std::max(bx, rx);
+        by = std::max(by, ry);
+    }
+    const double tmax = std::bit_cast<float>(bt);
+    double mx = std::bit_cast<float>(bx) * (1.0 + 1e-6), my = std::bit_cast<float>(by) * (1.0 + 1e-6);
     auto dx = [&](int i, int j) { return double(s.at(i + 1, j)) - double(s.at(i, j)); };
     auto dy = [&](int i, int j) { return double(s.at(i, j + 1)) - double(s.at(i, j)); };
-#pragma omp parallel for schedule(static) reduction(max : mx, my, tmax)
-    for (int j = 0; j < s.ny; ++j)
-        for (int i = 0; i < s.nx; ++i) {
-            tmax = std::max(tmax, double(s.at(i, j)));
-            if (i + 1 < s.nx) mx = std::max(mx, std::abs(dx(i, j)));
-            if (j + 1 < s.ny) my = std::max(my, std::abs(dy(i, j)));
-        }
-    if (s.ny > 1)
-        for (int i = 0; i + 1 < s.nx; ++i)
-            mx = std::max({mx, std::abs(1.5 * dx(i, 0) - 0.5 * dx(i, 1)),
-                           std::abs(1.5 * dx(i, s.ny - 1) - 0.5 * dx(i, s.ny - 2))});
-    if (s.nx > 1)
-        for (int j = 0; j + 1 < s.ny; ++j)
-            my = std::max({my, std::abs(1.5 * dy(0, j) - 0.5 * dy(1, j)),
-                           std::abs(1.5 * dy(s.nx - 1, j) - 0.5 * dy(s.nx - 2, j))});
-    f.max_slope = std::hypot(mx, my) * f.inv_p;
-    // Every point of the footprint is within p / sqrt(2) of a sample.
+    if (f.smooth) {
+        static const double factor = smoothSlopeFactor();
+        f.max_slope = std::hypot(mx, my) * factor * f.inv_p;
+    } else {
+        // Bilinear: dT/dx is linear in y alone inside a cell, so it lies between
+        // its values on the sample rows, or on the continued half-rows at the
+        // footprint's top and bottom (1.5 d0 - 0.5 d1); likewise dT/dy.
+        if (s.ny > 1)
+            for (int i = 0; i + 1 < s.nx; ++i)
+                mx = std::max({mx, std::abs(1.5 * dx(i, 0) - 0.5 * dx(i, 1)),
+                               std::abs(1.5 * dx(i, s.ny - 1) - 0.5 * dx(i, s.ny - 2))});
+        if (s.nx > 1)
+            for (int j = 0; j + 1 < s.ny; ++j)
+                my = std::max({my, std::abs(1.5 * dy(0, j) - 0.5 * dy(1, j)),
+                               std::abs(1.5 * dy(s.nx - 1, j) - 0.5 * dy(s.nx - 2, j))});
+        f.max_slope = std::hypot(mx, my) * f.inv_p;
+    }
+    // Every point of the footprint is within p / sqrt(2) of a sample, and T is
+    // continuous with |grad T| <= max_slope.
     f.t_bound = tmax + f.max_slope * f.p;
+    f.t_max = tmax;
     return f;
 }
 
@@ -173,8 +310,8 @@ struct Flight {
 // through the side first, or (starting beyond the footprint, see
 // TraceOptions::emission_margin_mm) comes under the footprint already below
 // the face.
-bool intersect(const Job& job, double x0, double y0, double dx, double dy, double adz, double& x, double& y,
-               Field::Value& hit) {
+[[gnu::always_inline]] inline bool intersect(const Job& job, double x0, double y0, double dx, double dy, double adz,
+                                             double& x, double& y, Field::Value& hit) {
     const Field& f = job.field;
     // The span of s over which the ray is above the footprint.
     double s_in = 0.0, s_out = std::numeric_limits<double>::infinity();
@@ -192,7 +329,7 @@ bool intersect(const Job& job, double x0, double y0, double dx, double dy, doubl
     const double s_floor = f.t_bound / adz;  // below every point of the face
     if (!(s_in <= s_out) || s_in >= s_floor) return false;
     const double dxy = std::sqrt(dx * dx + dy * dy);
-    auto g = [&](double s, Field::Value& v) {
+    auto g = [&](double s, Field::Value& v) __attribute__((always_inline)) {
         v = f.at(x0 + s * dx, y0 + s * dy);
         return s * adz - v.t;
     };
@@ -269,8 +406,8 @@ inline bool refract(const Eigen::Vector3d& d, const Eigen::Vector3d& n, double e
 
 // Leaves the glass (or bounces off the mirror) at (x, y, -T) travelling d, with
 // `power` left; lands on the wall.
-inline Flight leave(const Job& job, double x, double y, const Field::Value& h, const Eigen::Vector3d& d, double power,
-                    double reflected) {
+[[gnu::always_inline]] inline Flight leave(const Job& job, double x, double y, const Field::Value& h,
+                                           const Eigen::Vector3d& d, double power, double reflected) {
     const Eigen::Vector3d n = Eigen::Vector3d(h.gx, h.gy, 1.0).normalized();
     Eigen::Vector3d o;
     double along;  // distance along z from the exit point to the wall
@@ -342,6 +479,18 @@ __attribute__((target_clones("avx2", "default"))) void lookUp(const Field& f, in
         bt[k] = bottom + fv * (top - bottom);
         bgx[k] = (dx0 + fv * (dx1 - dx0)) * inv_p;
         bgy[k] = (top - bottom) * inv_p;
+    }
+}
+
+// The smooth surface under every start point.
+__attribute__((target_clones("avx2", "default"))) void lookUpSmooth(const Field& f, int n, Batch& b) {
+    const double ox = f.ox, oy = f.oy, inv_p = f.inv_p;
+    for (int k = 0; k < n; ++k) {
+        // Start points lie in the footprint: no clamp needed.
+        const Field::Value v = f.smoothAt((b.x[k] - ox) * inv_p - 0.5, (b.y[k] - oy) * inv_p - 0.5);
+        b.t[k] = v.t;
+        b.gx[k] = v.gx;
+        b.gy[k] = v.gy;
     }
 }
 
@@ -420,7 +569,7 @@ __attribute__((target_clones("avx2", "default"))) void reflectCollimated(const J
 
 // A point light: aim at (x, y, 0), refract into the glass (or go straight on to
 // the mirror), find the milled face, leave.
-inline Flight flyPoint(const Job& job, double x, double y) {
+[[gnu::always_inline]] inline Flight flyPoint(const Job& job, double x, double y) {
     Eigen::Vector3d d(x - job.light.x(), y - job.light.y(), -job.light.z());
     const double r = d.norm();
     d /= r;
@@ -440,6 +589,19 @@ inline Flight flyPoint(const Job& job, double x, double y) {
     Field::Value h;
     if (!intersect(job, x, y, d.x(), d.y(), -d.z(), hx, hy, h)) return {kLost, 0, 0, power, reflected};
     return leave(job, hx, hy, h, d, power, reflected);
+}
+
+// A batch of point-light photons; cloned so that the smooth surface's vector
+// arithmetic (inlined all the way down) gets AVX where there is some.
+__attribute__((target_clones("avx2", "default"))) void flyPoints(const Job& job, int n, Batch& b) {
+    for (int i = 0; i < n; ++i) {
+        const Flight fl = flyPoint(job, b.x[i], b.y[i]);
+        b.lx[i] = fl.x;
+        b.ly[i] = fl.y;
+        b.power[i] = fl.power;
+        b.reflected[i] = fl.reflected;
+        b.bin[i] = fl.bin;
+    }
 }
 
 // Per thread: the batch, the fixed-point image and the counts.
@@ -509,16 +671,10 @@ void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& ac
             b.y[i] = y0 + rng.uniform() * job.stratum_h;
         }
         if (job.point) {
-            for (int i = 0; i < n; ++i) {
-                const Flight fl = flyPoint(job, b.x[i], b.y[i]);
-                b.lx[i] = fl.x;
-                b.ly[i] = fl.y;
-                b.power[i] = fl.power;
-                b.reflected[i] = fl.reflected;
-                b.bin[i] = fl.bin;
-            }
+            flyPoints(job, n, b);
         } else {
-            lookUp(f, n, b);
+            if (f.smooth) lookUpSmooth(f, n, b);
+            else lookUp(f, n, b);
             if (job.reflective) {
                 reflectCollimated(job, n, b);
             } else {
@@ -532,6 +688,20 @@ void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& ac
 }
 
 }  // namespace
+
+const char* toString(SurfaceNormals normals) {
+    switch (normals) {
+        case SurfaceNormals::bilinear: return "bilinear";
+        case SurfaceNormals::smooth: return "smooth";
+    }
+    return "?";
+}
+
+SurfaceNormals parseSurfaceNormals(const std::string& name) {
+    if (name == "bilinear") return SurfaceNormals::bilinear;
+    if (name == "smooth") return SurfaceNormals::smooth;
+    throw InputError("surface normals must be bilinear or smooth, got '" + name + "'");
+}
 
 double fresnelTransmittance(double n1, double n2, double cos_i, double cos_t) {
     const double a = n1 * cos_i, b = n2 * cos_t, c = n2 * cos_i, d = n1 * cos_t;
@@ -556,21 +726,30 @@ WallGrid footprintWallGrid(const Surface& s, double pixel_mm) {
     return g;
 }
 
-void validate(const Surface& s, const TraceOptions& o) {
-    checkSurface(s, "surface");
+namespace {
+
+// validate(); with `thickest` (the largest sample) the surface has already
+// passed checkSurface() and been scanned.
+void checkTrace(const Surface& s, const TraceOptions& o, const double* thickest_sample) {
+    if (!thickest_sample) checkSurface(s, "surface");
     if (static_cast<std::int64_t>(s.nx) * s.ny > std::numeric_limits<std::int32_t>::max())
         throw InputError("surface of " + std::to_string(s.nx) + " x " + std::to_string(s.ny) +
                          " samples is larger than the tracer's limit of 2^31 samples");
+    if (o.normals != SurfaceNormals::bilinear && o.normals != SurfaceNormals::smooth)
+        throw InputError("surface normals must be bilinear or smooth, got " +
+                         std::to_string(static_cast<int>(o.normals)));
     if (o.photons < 1 || o.photons > kMaxPhotons)
         throw InputError("photons must be between 1 and 1e13, got " + std::to_string(o.photons));
     const bool use_surface = std::isnan(o.distance_mm) || o.distance_mm <= 0.0;
     const double d = use_surface ? s.distance_mm : o.distance_mm;
     if (!std::isfinite(d)) throw InputError("distance to the wall must be a finite number of mm, got " + str(d));
     if (!s.reflective) {
-        float thickest = 0.0f;
+        float thickest = thickest_sample ? static_cast<float>(*thickest_sample) : 0.0f;
         const auto count = static_cast<std::int64_t>(s.thickness_mm.size());
+        if (!thickest_sample) {
 #pragma omp parallel for schedule(static) reduction(max : thickest)
-        for (std::int64_t k = 0; k < count; ++k) thickest = std::max(thickest, s.thickness_mm[k]);
+            for (std::int64_t k = 0; k < count; ++k) thickest = std::max(thickest, s.thickness_mm[k]);
+        }
         if (!(d > thickest))
             throw InputError("distance to the wall (" + str(d) + " mm) must exceed the lens's thickness (" +
                              str(thickest) + " mm)");
@@ -597,9 +776,18 @@ void validate(const Surface& s, const TraceOptions& o) {
     if (!w.origin_mm.allFinite()) throw InputError("wall grid origin must be finite");
 }
 
+}  // namespace
+
+void validate(const Surface& s, const TraceOptions& o) { checkTrace(s, o, nullptr); }
+
 TraceResult tracePhotons(const Surface& surface, const TraceOptions& o, const Progress& progress) {
     const auto t0 = std::chrono::steady_clock::now();
-    validate(surface, o);
+    // The surface first: the field's scan needs its samples to be all there.
+    checkSurface(surface, "surface");
+    Job job;
+    job.field = makeField(surface, o.normals);
+    const Field& f = job.field;
+    checkTrace(surface, o, &f.t_max);
     TraceResult out;
     out.wall = (o.wall.nx == 0 && o.wall.ny == 0) ? footprintWallGrid(surface, o.wall.pixel_mm) : o.wall;
     out.distance_mm = (std::isnan(o.distance_mm) || o.distance_mm <= 0.0) ? surface.distance_mm : o.distance_mm;
@@ -607,9 +795,6 @@ TraceResult tracePhotons(const Surface& surface, const TraceOptions& o, const Pr
         throw InputError("wall grid of " + std::to_string(out.wall.nx) + " x " + std::to_string(out.wall.ny) +
                          " pixels is larger than the limit of 1e8");
 
-    Job job;
-    job.field = makeField(surface);
-    const Field& f = job.field;
     job.eta = surface.ior;
     job.distance = out.distance_mm;
     job.reflective = surface.reflective;

@@ -1,6 +1,9 @@
 // The photon tracer against closed forms (OPTICS.md §6): a slab, prisms and
 // mirrors, total internal reflection, a point light through a slab and off a
-// steep mirror, Fresnel, units, determinism, accounting and bad input.
+// steep mirror, Fresnel, units, determinism, accounting and bad input, for
+// both ways of interpolating the surface; and the smooth surface against the
+// bilinear one on a smooth lens and on a micropatch, whose dotted caustic the
+// bilinear surface's jumping normals make.
 
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -11,7 +14,10 @@
 #include <limits>
 #include <vector>
 
+#include <Eigen/LU>
+
 #include "caustic/core/error.h"
+#include "caustic/core/micropatch.h"
 #include "caustic/core/photon_tracer.h"
 
 namespace caustic {
@@ -21,9 +27,9 @@ constexpr double kEta = 1.49;
 constexpr double kD = 250.0;
 
 // A plane T = t0 + s x (+ sy y) sampled at pixel p. With p = 1/64 mm and s,
-// t0 dyadic the samples are exact floats, so the bilinear surface is exactly
-// the plane (the tracer continues the edge cells linearly to the footprint's
-// edge).
+// t0 dyadic the samples are exact floats, so the bilinear and the smooth
+// surface are both exactly the plane (the tracer continues the edge cells
+// linearly to the footprint's edge).
 Surface plane(int nx, int ny, double p, double t0, double s, double sy = 0.0, bool reflective = false) {
     Surface out = makeSlab(nx, ny, p, t0);
     for (int j = 0; j < ny; ++j)
@@ -164,9 +170,21 @@ void expectAccountingSums(const TraceResult& r) {
     EXPECT_NEAR(image, a.on_image_power, 1e-6 * a.traced_power);
 }
 
+// The closed forms, the units, determinism and the accounting hold for either
+// way of making a surface of the samples: a sampled plane is exactly a plane
+// for both.
+class PhotonTracerModes : public ::testing::TestWithParam<SurfaceNormals> {
+  protected:
+    static TraceOptions options() {
+        TraceOptions o;
+        o.normals = GetParam();
+        return o;
+    }
+};
+
 // --- Collimated light -------------------------------------------------------
 
-TEST(PhotonTracer, SlabGivesOneInsideTheFootprint) {
+TEST_P(PhotonTracerModes, SlabGivesOneInsideTheFootprint) {
     // 4 x 4 mm slab, wall = footprint at 1/8 mm: 32 x 32 pixels, 1000 x 1000
     // strata, so n = 977 photons per pixel area. Noise bound: a stratum of side
     // w adds P phi / p^2 to a pixel (P = w^2 its power, phi the clamped bilinear
@@ -175,7 +193,7 @@ TEST(PhotonTracer, SlabGivesOneInsideTheFootprint) {
     // ~ 4.1 n independent strata reach a pixel, so sigma <= 2.03 / n = 0.0021.
     // The bound is loose (uniform jitter gives a third of it); allow 3 of it.
     const Surface s = plane(256, 256, 1.0 / 64, 2.0, 0.0);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 1'000'000;
     o.wall.pixel_mm = 0.125;
     const TraceResult r = tracePhotons(s, o);
@@ -202,9 +220,9 @@ TEST(PhotonTracer, SlabGivesOneInsideTheFootprint) {
     expectAccountingSums(r);
 }
 
-TEST(PhotonTracer, MirrorSlabSendsTheFootprintBack) {
+TEST_P(PhotonTracerModes, MirrorSlabSendsTheFootprintBack) {
     Surface s = plane(128, 128, 1.0 / 32, 1.0, 0.0, 0.0, true);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 250'000;
     o.wall.pixel_mm = 0.25;
     const TraceResult r = tracePhotons(s, o);
@@ -219,10 +237,10 @@ TEST(PhotonTracer, MirrorSlabSendsTheFootprintBack) {
 // 1 - s tan(delta) along x. The mean of 1e6 jittered strata has a standard
 // error of W |dx_wall/dx| / (sqrt(12) N) = 1.1e-6 mm; the tolerance, 1e-6 of
 // the 31 mm deflection, is 28 of those.
-TEST(PhotonTracer, PrismDeflectsBySnellsAngle) {
+TEST_P(PhotonTracerModes, PrismDeflectsBySnellsAngle) {
     const double t0 = 1.0, s = 0.25, w = 4.0;
     const Surface lens = plane(256, 256, 1.0 / 64, t0, s);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 1'000'000;
     const TraceResult r = tracePhotons(lens, o);
     const double th_in = std::atan(s), th_out = std::asin(kEta * std::sin(th_in));
@@ -245,10 +263,10 @@ TEST(PhotonTracer, PrismDeflectsBySnellsAngle) {
 
 // A mirror T = t0 + s x tilts the normal by atan s toward +x, so the reflected
 // ray leaves at 2 atan s and travels D + T(x) up to the wall z = +D.
-TEST(PhotonTracer, MirrorWedgeReflectsAtTwiceItsAngle) {
+TEST_P(PhotonTracerModes, MirrorWedgeReflectsAtTwiceItsAngle) {
     const double t0 = 1.0, s = 0.125, w = 4.0;
     const Surface mirror = plane(256, 256, 1.0 / 64, t0, s, 0.0, true);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 1'000'000;
     const TraceResult r = tracePhotons(mirror, o);
     const double tan2 = std::tan(2 * std::atan(s));
@@ -264,8 +282,8 @@ TEST(PhotonTracer, MirrorWedgeReflectsAtTwiceItsAngle) {
 
 // Critical slope for eta = 1.49: eta sin(atan s) = 1 at s = 0.906. A prism of
 // slope 7/8 transmits everything; one of slope 1 traps everything.
-TEST(PhotonTracer, SteepPrismIsAllTotalInternalReflection) {
-    TraceOptions o;
+TEST_P(PhotonTracerModes, SteepPrismIsAllTotalInternalReflection) {
+    TraceOptions o = options();
     o.photons = 100'000;
     const TraceResult below = tracePhotons(plane(64, 64, 1.0 / 64, 1.0, 0.875), o);
     EXPECT_EQ(below.accounting.total_internal_reflection, 0);
@@ -281,9 +299,9 @@ TEST(PhotonTracer, SteepPrismIsAllTotalInternalReflection) {
 }
 
 // Normal incidence at both faces: each transmits 4 eta / (1 + eta)^2.
-TEST(PhotonTracer, FresnelOnASlabTransmitsTheNormalIncidenceFactorTwice) {
+TEST_P(PhotonTracerModes, FresnelOnASlabTransmitsTheNormalIncidenceFactorTwice) {
     const Surface s = plane(128, 128, 1.0 / 32, 2.0, 0.0);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 250'000;
     o.fresnel = true;
     o.wall.pixel_mm = 0.25;
@@ -342,11 +360,11 @@ Moments slabExitReference(double w, double hgt, double t, const Eigen::Vector3d&
     return ref;
 }
 
-TEST(PhotonTracer, PointLightThroughASlabLandsWhereTheClosedFormSays) {
+TEST_P(PhotonTracerModes, PointLightThroughASlabLandsWhereTheClosedFormSays) {
     const double w = 8.0, hgt = 6.0, t = 4.0;
     const Eigen::Vector3d light(3.0, 2.5, 20.0);
     const Surface s = plane(256, 192, 1.0 / 32, t, 0.0);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 1'000'000;
     o.point_light = true;
     o.light_mm = light;
@@ -390,11 +408,11 @@ TEST(PhotonTracer, PointLightThroughASlabLandsWhereTheClosedFormSays) {
 // face to its left, so the light leaving it is the whole exit-space integral
 // over its footprint (the rays travel at most 2.1 mm sideways in the glass;
 // the margin is 4). Without the margin a strip along the left edge stays dark.
-TEST(PhotonTracer, EmissionMarginLightsAPieceOfALargerLens) {
+TEST_P(PhotonTracerModes, EmissionMarginLightsAPieceOfALargerLens) {
     const double w = 8.0, hgt = 6.0, t = 4.0;
     const Eigen::Vector3d light(-10.0, 2.5, 20.0);
     const Surface s = plane(256, 192, 1.0 / 32, t, 0.0);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 1'000'000;
     o.point_light = true;
     o.light_mm = light;
@@ -431,11 +449,11 @@ TEST(PhotonTracer, EmissionMarginLightsAPieceOfALargerLens) {
 // Along that ray d rho_e / d rho_a = (1 + T dtan/drho) / (1 - (grad T . u) tan),
 // and da = rho_a / (rho_e d rho_e / d rho_a) de. The exit refraction is done
 // here with the vector form of Snell's law.
-TEST(PhotonTracer, PointLightThroughAPrismLandsWhereTheClosedFormSays) {
+TEST_P(PhotonTracerModes, PointLightThroughAPrismLandsWhereTheClosedFormSays) {
     const double w = 8.0, hgt = 6.0, t0 = 1.0, s = 0.25;
     const Eigen::Vector3d light(3.0, 2.5, 20.0);
     const Surface lens = plane(256, 192, 1.0 / 32, t0, s);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 1'000'000;
     o.point_light = true;
     o.light_mm = light;
@@ -493,11 +511,11 @@ TEST(PhotonTracer, PointLightThroughAPrismLandsWhereTheClosedFormSays) {
 // s x - t0 and reflects about n = (-1, 0, 1) / sqrt 2. The valid aim points are
 // the footprint clipped by the preimage of the footprint (a central projection
 // between planes keeps it a quadrilateral), integrated exactly.
-TEST(PhotonTracer, PointLightOffASteepMirrorMarchesToTheRightPoint) {
+TEST_P(PhotonTracerModes, PointLightOffASteepMirrorMarchesToTheRightPoint) {
     const double w = 4.0, hgt = 2.0, t0 = 4.0, slope = -1.0;
     const Eigen::Vector3d light(-150.0, 0.7, 125.0);
     const Surface mirror = plane(64, 32, 1.0 / 16, t0, slope, 0.0, true);
-    TraceOptions o;
+    TraceOptions o = options();
     o.photons = 250'000;
     o.point_light = true;
     o.light_mm = light;
@@ -561,11 +579,11 @@ TraceResult traceScaled(const Surface& mm, TraceOptions o, double k) {
     return tracePhotons(s, o);
 }
 
-TEST(PhotonTracer, TheSameGeometryInMetresGivesTheSameImage) {
+TEST_P(PhotonTracerModes, TheSameGeometryInMetresGivesTheSameImage) {
     Surface lens = bumpy(96, 0.05, 0.0, 0.1);
     lens.origin_mm = Eigen::Vector2d(-1.0, 2.0);
     for (bool point : {false, true}) {
-        TraceOptions o;
+        TraceOptions o = options();
         o.photons = 200'000;
         o.point_light = point;
         o.light_mm = Eigen::Vector3d(0.5, 3.0, 40.0);
@@ -594,10 +612,10 @@ TEST(PhotonTracer, TheSameGeometryInMetresGivesTheSameImage) {
     }
 }
 
-TEST(PhotonTracer, SameSeedSameBitsOnAnyThreadCount) {
+TEST_P(PhotonTracerModes, SameSeedSameBitsOnAnyThreadCount) {
     const Surface lens = bumpy(128, 0.05, 0.5, 0.15);
     for (bool point : {false, true}) {
-        TraceOptions o;
+        TraceOptions o = options();
         o.photons = 300'000;
         o.point_light = point;
         o.light_mm = Eigen::Vector3d(3.0, 3.0, 30.0);
@@ -632,12 +650,12 @@ TEST(PhotonTracer, SameSeedSameBitsOnAnyThreadCount) {
     }
 }
 
-TEST(PhotonTracer, EveryPhotonIsAccountedFor) {
+TEST_P(PhotonTracerModes, EveryPhotonIsAccountedFor) {
     // Steep bumps (TIR where the slope passes 0.9), a wall smaller than the
     // caustic, and a point light close enough to lose rays through the sides.
     const Surface lens = bumpy(128, 0.05, 0.2, 1.3);
     for (bool point : {false, true}) {
-        TraceOptions o;
+        TraceOptions o = options();
         o.photons = 200'000;
         o.point_light = point;
         o.light_mm = Eigen::Vector3d(2.0, 4.0, 15.0);
@@ -657,6 +675,216 @@ TEST(PhotonTracer, EveryPhotonIsAccountedFor) {
         EXPECT_NEAR(static_cast<double>(a.traced), 200'000.0, 2'000.0);
         expectAccountingSums(r);
     }
+}
+
+// Surfaces narrower than the smooth surface's 4 x 4 stencil take its edge
+// path (ghost samples folded into the weights) everywhere, and a single sample
+// along an axis is a surface constant along it: still exactly the plane. The
+// landing point x + (D - t0 - g . x) k, k = o_xy / -o_z for the exit direction
+// o, is affine in x: the mean lands where the footprint's centre does and the
+// covariance is J diag(W^2, H^2) / 12 J^T, J = I - k g^T.
+TEST_P(PhotonTracerModes, NarrowSurfacesAreExactPlanesToo) {
+    struct Case {
+        int nx, ny;
+        double sx, sy;
+    };
+    for (const Case& c : {Case{1, 5, 0.0, 0.25}, Case{2, 2, 0.25, 0.0}, Case{3, 3, 0.25, 0.125}, Case{5, 1, -0.25, 0.0},
+                          Case{4, 4, 0.125, -0.25}, Case{6, 3, 0.25, 0.25}}) {
+        const double t0 = 1.0, p = 0.5, w = c.nx * p, h = c.ny * p;
+        const Surface lens = plane(c.nx, c.ny, p, t0, c.sx, c.sy);
+        TraceOptions o = options();
+        o.photons = 250'000;
+        const TraceResult r = tracePhotons(lens, o);
+        const Eigen::Vector3d n = Eigen::Vector3d(c.sx, c.sy, 1.0).normalized(), d(0.0, 0.0, -1.0);
+        const double cos_i = -n.dot(d), cos_t = std::sqrt(1.0 - kEta * kEta * (1.0 - cos_i * cos_i));
+        const Eigen::Vector3d out = kEta * d + (kEta * cos_i - cos_t) * n;
+        const Eigen::Vector2d k = out.head<2>() / -out.z(), g(c.sx, c.sy), centre(w / 2, h / 2);
+        const Eigen::Vector2d mean = centre + (kD - t0 - g.dot(centre)) * k;
+        const Eigen::Matrix2d jac = Eigen::Matrix2d::Identity() - k * g.transpose();
+        const Eigen::Matrix2d cov = jac * Eigen::Vector2d(w * w / 12, h * h / 12).asDiagonal() * jac.transpose();
+        const std::string what = std::to_string(c.nx) + " x " + std::to_string(c.ny);
+        EXPECT_LT((r.mean_mm - mean).norm(), 1e-5 * std::max(w, h)) << what;
+        EXPECT_LT((r.cov_mm2 - cov).norm(), 1e-4 * cov.norm()) << what;
+        EXPECT_EQ(r.accounting.on_image + r.accounting.off_image, r.accounting.traced) << what;
+        expectAccountingSums(r);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Normals, PhotonTracerModes,
+                         ::testing::Values(SurfaceNormals::bilinear, SurfaceNormals::smooth),
+                         [](const ::testing::TestParamInfo<SurfaceNormals>& info) { return toString(info.param); });
+
+// Relative L2 distance between two images over the pixels `mask` selects (all
+// when empty), and the PSNR against the reference's peak.
+struct ImageDistance {
+    double relative_l2 = 0.0, psnr_db = 0.0;
+};
+ImageDistance imageDistance(const Image& traced, const std::vector<double>& reference,
+                            const std::vector<bool>& mask = {}) {
+    double err = 0.0, norm = 0.0, peak = 0.0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < reference.size(); ++i) {
+        if (!mask.empty() && !mask[i]) continue;
+        const double e = traced.pixels[i] - reference[i];
+        err += e * e;
+        norm += reference[i] * reference[i];
+        peak = std::max(peak, reference[i]);
+        ++count;
+    }
+    return {std::sqrt(err / norm), 10.0 * std::log10(peak * peak * count / err)};
+}
+
+// The wall position of pixel (col, row)'s centre.
+Eigen::Vector2d pixelCentre(const WallGrid& w, int col, int row) {
+    return w.origin_mm + Eigen::Vector2d((col + 0.5) * w.pixel_mm, w.heightMm() - (row + 0.5) * w.pixel_mm);
+}
+
+// A smooth lens whose caustic has no folds: T = t0 + r^2 / 2R + A sin(k x +
+// 0.3) sin(k y), a diverging lens (three times wider on the wall) with ripples
+// of 1 mm whose curvature is 30 % of the lens's. Sampled at 0.028 mm, the
+// bilinear surface sends each cell's light to lines of its own, 0.084 mm apart
+// on the wall; the smooth one follows the lens. The reference traces 10^6 rays
+// through the lens itself (exact slopes, vector Snell) and splats them as the
+// tracer does. Its outline moves with the slopes at the edge, which no
+// interpolation of the samples gets exactly (the ghost samples continue the
+// edge linearly), so the images are compared inside |X|, |Y| <= 3.5 mm, away
+// from it (the outline lies at 4.2 +- 0.1 mm). Measured: relative L2 0.020 for
+// the smooth surface (0.015 with 16 times the photons and rays: the rest is
+// its curvature stepping at cell edges), 0.42 for the bilinear one.
+TEST(PhotonTracer, SmoothNormalsFollowASmoothLens) {
+    const int n = 100;
+    const double size = 2.8, p = size / n, radius = 61.25, wave = 2 * M_PI / 1.0;
+    const double ripple = 0.3 / (radius * wave * wave), t0 = 2.0;
+    auto thickness = [&](double x, double y) {
+        return t0 + (x * x + y * y) / (2 * radius) + ripple * std::sin(wave * x + 0.3) * std::sin(wave * y);
+    };
+    auto slope = [&](double x, double y) {
+        return Eigen::Vector2d(x / radius + ripple * wave * std::cos(wave * x + 0.3) * std::sin(wave * y),
+                               y / radius + ripple * wave * std::sin(wave * x + 0.3) * std::cos(wave * y));
+    };
+    Surface lens = makeSlab(n, n, p, t0, Eigen::Vector2d(-size / 2, -size / 2));
+    lens.ior = kEta;
+    lens.distance_mm = kD;
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const Eigen::Vector2d c = lens.sampleMm(i, j);
+            lens.at(i, j) = static_cast<float>(thickness(c.x(), c.y()));
+        }
+    const WallGrid wall{Eigen::Vector2d(-6.0, -6.0), 0.05, 240, 240};
+
+    std::vector<double> reference(static_cast<std::size_t>(wall.nx) * wall.ny, 0.0);
+    const int rays = 1000;
+    const double power = size * size / (double(rays) * rays) / (wall.pixel_mm * wall.pixel_mm);
+    auto add = [&](int col, int row, double q) {
+        col = std::clamp(col, 0, wall.nx - 1);
+        row = std::clamp(row, 0, wall.ny - 1);
+        reference[static_cast<std::size_t>(row) * wall.nx + col] += q;
+    };
+    for (int b = 0; b < rays; ++b)
+        for (int a = 0; a < rays; ++a) {
+            const double x = -size / 2 + (a + 0.5) * size / rays, y = -size / 2 + (b + 0.5) * size / rays;
+            const Eigen::Vector2d g = slope(x, y);
+            const Eigen::Vector3d nrm = Eigen::Vector3d(g.x(), g.y(), 1.0).normalized(), d(0.0, 0.0, -1.0);
+            const double cos_i = -nrm.dot(d), cos_t = std::sqrt(1.0 - kEta * kEta * (1.0 - cos_i * cos_i));
+            const Eigen::Vector3d o = kEta * d + (kEta * cos_i - cos_t) * nrm;
+            const Eigen::Vector2d land = Eigen::Vector2d(x, y) + (kD - thickness(x, y)) / -o.z() * o.head<2>();
+            const double u = (land.x() - wall.origin_mm.x()) / wall.pixel_mm - 0.5;
+            const double v = (wall.origin_mm.y() + wall.heightMm() - land.y()) / wall.pixel_mm - 0.5;
+            ASSERT_TRUE(u > 0 && v > 0 && u < wall.nx - 1 && v < wall.ny - 1) << "the wall must hold the caustic";
+            const int c = static_cast<int>(u), r = static_cast<int>(v);
+            const double fu = u - c, fv = v - r;
+            add(c, r, power * (1 - fu) * (1 - fv));
+            add(c + 1, r, power * fu * (1 - fv));
+            add(c, r + 1, power * (1 - fu) * fv);
+            add(c + 1, r + 1, power * fu * fv);
+        }
+    std::vector<bool> inside(reference.size());
+    for (int row = 0; row < wall.ny; ++row)
+        for (int col = 0; col < wall.nx; ++col)
+            inside[static_cast<std::size_t>(row) * wall.nx + col] = pixelCentre(wall, col, row).cwiseAbs().maxCoeff() <= 3.5;
+
+    ImageDistance dist[2];
+    for (SurfaceNormals mode : {SurfaceNormals::bilinear, SurfaceNormals::smooth}) {
+        TraceOptions o;
+        o.normals = mode;
+        o.photons = 1'000'000;
+        o.wall = wall;
+        const TraceResult r = tracePhotons(lens, o);
+        EXPECT_EQ(r.accounting.on_image, r.accounting.traced) << toString(mode);
+        dist[mode == SurfaceNormals::smooth] = imageDistance(r.irradiance, reference, inside);
+    }
+    RecordProperty("bilinear_relative_l2", std::to_string(dist[0].relative_l2));
+    RecordProperty("smooth_relative_l2", std::to_string(dist[1].relative_l2));
+    EXPECT_LT(dist[1].relative_l2, 0.04);
+    EXPECT_GT(dist[0].relative_l2, 5 * dist[1].relative_l2);
+}
+
+// OPTICS.md §4's prototype micropatch, designed with the default options, and
+// its kernel: the traced irradiance against the kernel's truncated Gaussian
+// (covariance Sigma / c(3) cut at 3 sigma: moments mu and Sigma), averaged
+// over each pixel with the splat's tent. The design itself leaves a floor
+// (the concentric map's folds along the diagonals, a squarish outline: no
+// curl-free surface throws an exact Gaussian), which both modes share; the
+// bilinear surface adds its lines and dots on top. Measured at 0.025 mm wall
+// pixels: relative L2 0.245 (PSNR 25.4 dB) smooth, 0.353 (22.2 dB) bilinear;
+// the covariance within 0.3 % either way.
+TEST(PhotonTracer, SmoothNormalsRemoveAMicropatchsDots) {
+    Gaussian kernel;
+    kernel.weight = 1.0;
+    kernel.mean_mm = Eigen::Vector2d(5.0, -3.0);
+    kernel.cov_mm2 << 1.44, 0.3, 0.3, 0.36;
+    const MicropatchOptions mo;
+    const Micropatch patch = designMicropatch(kernel, Eigen::Vector2d::Zero(), mo);
+    const WallGrid wall{Eigen::Vector2d(0.5, -5.5), 0.025, 360, 200};
+
+    const double k = mo.truncation_sigmas;
+    const Eigen::Matrix2d full = kernel.cov_mm2 / truncatedCovarianceFactor(k), inverse = full.inverse();
+    const double area = mo.size_mm * mo.size_mm;  // the patch's power at irradiance 1
+    const double peak = area / (2 * M_PI * std::sqrt(full.determinant()) * (1 - std::exp(-0.5 * k * k)));
+    std::vector<double> reference(static_cast<std::size_t>(wall.nx) * wall.ny, 0.0);
+    const int sub = 3;  // 6 x 6 points over the tent's support
+    for (int row = 0; row < wall.ny; ++row)
+        for (int col = 0; col < wall.nx; ++col) {
+            const Eigen::Vector2d c = pixelCentre(wall, col, row);
+            double sum = 0.0;
+            for (int a = 0; a < 2 * sub; ++a)
+                for (int b = 0; b < 2 * sub; ++b) {
+                    const double u = (a + 0.5) / sub - 1, v = (b + 0.5) / sub - 1;
+                    const Eigen::Vector2d q = c + wall.pixel_mm * Eigen::Vector2d(u, v) - kernel.mean_mm;
+                    const double m2 = q.dot(inverse * q);
+                    if (m2 <= k * k) sum += (1 - std::abs(u)) * (1 - std::abs(v)) * peak * std::exp(-0.5 * m2);
+                }
+            reference[static_cast<std::size_t>(row) * wall.nx + col] = sum / (sub * sub);
+        }
+
+    ImageDistance dist[2];
+    for (SurfaceNormals mode : {SurfaceNormals::bilinear, SurfaceNormals::smooth}) {
+        TraceOptions o;
+        o.normals = mode;
+        o.photons = 1'000'000;
+        o.wall = wall;
+        const TraceResult r = tracePhotons(patch.surface, o);
+        EXPECT_EQ(r.accounting.on_image, r.accounting.traced) << toString(mode);
+        const double sigma = std::sqrt(eigenSymmetric2(kernel.cov_mm2).lambda_min);
+        EXPECT_LT((r.mean_mm - kernel.mean_mm).cwiseAbs().maxCoeff(), 0.01 * sigma) << toString(mode);
+        EXPECT_LT((r.cov_mm2 - kernel.cov_mm2).norm() / kernel.cov_mm2.norm(), 0.03) << toString(mode);
+        dist[mode == SurfaceNormals::smooth] = imageDistance(r.irradiance, reference);
+    }
+    RecordProperty("bilinear_relative_l2", std::to_string(dist[0].relative_l2));
+    RecordProperty("smooth_relative_l2", std::to_string(dist[1].relative_l2));
+    RecordProperty("bilinear_psnr_db", std::to_string(dist[0].psnr_db));
+    RecordProperty("smooth_psnr_db", std::to_string(dist[1].psnr_db));
+    EXPECT_LT(dist[1].relative_l2, 0.27);
+    EXPECT_GT(dist[0].relative_l2, 1.3 * dist[1].relative_l2);
+    EXPECT_GT(dist[1].psnr_db, dist[0].psnr_db + 2.0);
+}
+
+TEST(PhotonTracer, SurfaceNormalsByName) {
+    EXPECT_EQ(TraceOptions{}.normals, SurfaceNormals::smooth);
+    for (SurfaceNormals m : {SurfaceNormals::bilinear, SurfaceNormals::smooth})
+        EXPECT_EQ(parseSurfaceNormals(toString(m)), m);
+    EXPECT_THROW(parseSurfaceNormals("bicubic"), InputError);
+    EXPECT_THROW(parseSurfaceNormals(""), InputError);
 }
 
 TEST(PhotonTracer, FootprintWallGrid) {
@@ -723,6 +951,9 @@ TEST(PhotonTracer, BadInputThrowsInputError) {
     throws(good, bad);
     bad = o;
     bad.wall = WallGrid{Eigen::Vector2d(0, 0), 0.1, 10, 0};
+    throws(good, bad);
+    bad = o;
+    bad.normals = static_cast<SurfaceNormals>(7);
     throws(good, bad);
 
     // The message is one line and names the value.

@@ -7,11 +7,13 @@
 // Mirror (surface.reflective): the coated face z = -T(x, y) reflects the light
 // straight back to the wall z = +D, which the light is assumed to pass.
 //
-// The milled face is the bilinear interpolant of the thickness samples. Between
-// the outermost sample centres and the footprint's edge (half a pixel) the edge
-// cells are continued linearly, so a sampled plane is a plane over the whole
-// footprint: the same surface as sampleSurface(). One refraction or reflection
-// at the milled face; rays do not meet it twice.
+// The milled face interpolates the thickness samples (TraceOptions::normals):
+// by default a smooth (C1) bicubic surface, or the bilinear interpolant, whose
+// normal jumps at every cell edge and splits a caustic into lines and dots.
+// Both continue the edge cells to the footprint's edge (half a pixel beyond the
+// outermost sample centres) and reproduce a sampled plane exactly over the
+// whole footprint. One refraction or reflection at the milled face; rays do not
+// meet it twice.
 //
 // Photons start on a grid of strata over the footprint, one jittered photon
 // each, row by row with Rng(seed, row); the per-thread images are fixed-point
@@ -21,6 +23,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <string>
 
 #include "caustic/core/image.h"
 #include "caustic/core/progress.h"
@@ -47,6 +50,22 @@ struct WallGrid {
 // divides it). Throws InputError for a pixel <= 0 or non-finite.
 WallGrid footprintWallGrid(const Surface& surface, double pixel_mm);
 
+// How the tracer makes a surface out of the thickness samples.
+enum class SurfaceNormals {
+    // The bilinear interpolant, exactly (the same surface as sampleSurface()):
+    // continuous heights, but the normal jumps at every cell edge, so each
+    // cell's light lands on lines of its own and a caustic comes out striated.
+    bilinear,
+    // Catmull-Rom bicubic: the surface through the samples whose slope along
+    // each axis at a sample is the central difference of its neighbours
+    // (one-sided at the edges, where a ghost sample continues the edge
+    // linearly; the edge cells' cubics continue to the footprint's edge). The
+    // surface is C1, so the normal is continuous: a milled and polished lens.
+    // Its curvature still steps at cell edges, and so may the irradiance, but
+    // the caustic has no lines or gaps of the interpolation's making.
+    smooth,
+};
+
 struct TraceOptions {
     std::int64_t photons = 10'000'000;  // about this many: a grid of strata, one jittered photon each
     std::uint64_t seed = 1;             // the same seed gives the same image, bit for bit, on any thread count
@@ -63,7 +82,12 @@ struct TraceOptions {
     // never reach it, so collimated tracing ignores the margin.
     double emission_margin_mm = 0.0;
     WallGrid wall;                      // nx = ny = 0: footprintWallGrid(surface, wall.pixel_mm)
+    SurfaceNormals normals = SurfaceNormals::smooth;
 };
+
+// "bilinear" or "smooth"; parseSurfaceNormals throws InputError for anything else.
+const char* toString(SurfaceNormals normals);
+SurfaceNormals parseSurfaceNormals(const std::string& name);
 
 // Where the photons went. Every traced photon is in exactly one of the four
 // bins; the powers obey traced = on_image + off_image + total_internal_reflection
