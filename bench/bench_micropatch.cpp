@@ -5,7 +5,7 @@
 // The OPTICS.md prototype: 140 x 140 facets, a = 2.8 mm, D = 250 mm, ior 1.49,
 // mu = (5, -3) mm, Sigma = [[1.44, 0.3], [0.3, 0.36]] mm^2. Open loop (the
 // paper's design: mapping, normals, integration, two re-aims) and with the
-// default two moment corrections (each traces the patch); also the gradient
+// default moment correction (a trace, then a second design); also the gradient
 // integration alone. Median of 21 runs after one warm-up.
 #include <algorithm>
 #include <chrono>
@@ -41,7 +41,9 @@ int main() {
     kernel.cov_mm2 << 1.44, 0.3, 0.3, 0.36;
     MicropatchOptions open_loop;
     open_loop.moment_corrections = 0;
-    const MicropatchOptions corrected;  // defaults: two corrections
+    const MicropatchOptions corrected;  // defaults: one correction
+    MicropatchOptions twice;
+    twice.moment_corrections = 2;
     MicropatchOptions point = corrected;
     point.light.point = true;
     point.light.position_mm = Eigen::Vector3d(150.0, -80.0, 2000.0);
@@ -61,9 +63,11 @@ int main() {
                 medianMs([&] { designMicropatch(kernel, Eigen::Vector2d::Zero(), open_loop, &shared); }));
     std::printf("| patch, open loop, own plan | %.2f |\n",
                 medianMs([&] { designMicropatch(kernel, Eigen::Vector2d::Zero(), open_loop); }));
-    std::printf("| patch, 2 moment corrections (default), shared plan | %.2f |\n",
+    std::printf("| patch, 1 moment correction (default), shared plan | %.2f |\n",
                 medianMs([&] { designMicropatch(kernel, Eigen::Vector2d::Zero(), corrected, &shared); }));
-    std::printf("| patch, 2 moment corrections, point light at 2 m | %.2f |\n",
+    std::printf("| patch, 2 moment corrections, shared plan | %.2f |\n",
+                medianMs([&] { designMicropatch(kernel, Eigen::Vector2d::Zero(), twice, &shared); }));
+    std::printf("| patch, 1 moment correction, point light at 2 m | %.2f |\n",
                 medianMs([&] { designMicropatch(kernel, Eigen::Vector2d::Zero(), point, &shared); }));
     return 0;
 }

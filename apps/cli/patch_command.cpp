@@ -3,9 +3,11 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "caustic/core/error.h"
 #include "caustic/core/micropatch.h"
+#include "caustic/core/photon_tracer.h"
 #include "cli/material_config.h"
 #include "cli/parse.h"
 
@@ -49,9 +51,22 @@ void runPatch(const PatchCommand& c) {
     const auto t0 = std::chrono::steady_clock::now();
     const Micropatch patch = designMicropatch(kernel, Eigen::Vector2d::Zero(), o);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // Trace the result once, for the operator: what the patch throws.
+    TraceOptions t;
+    t.photons = 1'000'000;
+    t.point_light = o.light.point;
+    t.light_mm = o.light.position_mm;
+    t.wall.pixel_mm = o.size_mm;
+    t.wall.nx = t.wall.ny = 1;
+    if (o.light.point) t.emission_margin_mm = o.size_mm;
+    const TraceResult traced = tracePhotons(patch.surface, t);
     writeSurface(c.output, patch.surface);
     spdlog::info("{} x {} facets of {:.4f} mm, height range {:.4f} mm, integration residual {:.2e} (RMS slope), {:.1f} ms",
                  o.facets, o.facets, o.size_mm / o.facets, patch.height_range_mm, patch.residual_rms, 1e3 * seconds);
+    const double sigma = std::sqrt(eigenSymmetric2(kernel.cov_mm2).lambda_min);
+    spdlog::info("traced caustic: mean ({:.4f}, {:.4f}) mm ({:.2f}% of sigma off), covariance {:.2f}% off (Frobenius)",
+                 traced.mean_mm.x(), traced.mean_mm.y(), 100.0 * (traced.mean_mm - kernel.mean_mm).norm() / sigma,
+                 100.0 * (traced.cov_mm2 - kernel.cov_mm2).norm() / kernel.cov_mm2.norm());
     spdlog::info("wrote {}, {}, {}", c.output.string(), sidecarPath(c.output).string(), previewPath(c.output).string());
 }
 

@@ -232,11 +232,6 @@ Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centr
         design = next;
         patch = designOnce(design, centre, o, integrator);
     }
-    if (o.moment_corrections > 0) {
-        const TraceResult r = traceAlone(patch, o);
-        patch.traced_mean_mm = r.mean_mm;
-        patch.traced_cov_mm2 = r.cov_mm2;
-    }
     return patch;
 }
 

@@ -34,12 +34,13 @@ struct Traced {
     double residual = 0.0;
 };
 
-Traced designAndTrace(const Case& c, const Eigen::Vector2d& centre = Eigen::Vector2d::Zero()) {
+Traced designAndTrace(const Case& c, const Eigen::Vector2d& centre = Eigen::Vector2d::Zero(), int corrections = 1) {
     Gaussian kernel;
     kernel.weight = 1.0;
     kernel.mean_mm = centre + c.mean_mm;
     kernel.cov_mm2 = c.cov_mm2;
     MicropatchOptions o;
+    o.moment_corrections = corrections;
     o.reflective = c.reflective;
     o.light.point = c.point_light;
     o.light.position_mm = c.light_mm;
@@ -99,6 +100,15 @@ INSTANTIATE_TEST_SUITE_P(
             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
         return name;
     });
+
+TEST(TracedPatch, TheOpenLoopDesignFallsShortAndTheCorrectionMends) {
+    // The paper's open-loop patch for a 4:1 kernel at 30 degrees throws a
+    // caustic more than 3 % off in covariance (the least-squares surface cannot
+    // follow the mapping); one moment correction brings it under 1 %.
+    const Case c{"4:1 at 30", Eigen::Vector2d(-3.0, 4.0), rotated(2.0, 0.5, 30.0)};
+    EXPECT_GT(designAndTrace(c, Eigen::Vector2d::Zero(), 0).cov_error, 0.03);
+    EXPECT_LT(designAndTrace(c, Eigen::Vector2d::Zero(), 1).cov_error, 0.01);
+}
 
 TEST(TracedPatch, APatchAwayFromTheOriginThrowsTheSame) {
     // Designed at (30, -20) mm on the lens for a kernel at the same offset: the

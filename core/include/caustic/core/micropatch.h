@@ -29,9 +29,10 @@ struct MicropatchOptions {
     // concentric map shears; a rotated anisotropic scaling is not curl-free),
     // so its caustic comes out 2-4 % narrower than designed. Each correction
     // traces the patch and shifts the designed mean and covariance by what the
-    // caustic missed; 0 gives the paper's open-loop design.
-    int moment_corrections = 2;
-    std::int64_t correction_photons = 250'000;  // photons per correction trace (stratified: noise ~0.2 %)
+    // caustic missed; 0 gives the paper's open-loop design. One correction
+    // leaves under 0.2 % (bench/RESULTS.md).
+    int moment_corrections = 1;
+    std::int64_t correction_photons = 100'000;  // photons per correction trace (stratified jitter: low noise)
 };
 
 struct Micropatch {
@@ -39,9 +40,6 @@ struct Micropatch {
     double residual_rms = 0.0;    // slope mismatch left by the integration (dimensionless)
     double height_range_mm = 0.0; // max T - min T
     Gaussian designed;            // the kernel the final surface was designed for (after corrections)
-    // With corrections: the final surface's traced caustic (else zero).
-    Eigen::Vector2d traced_mean_mm = Eigen::Vector2d::Zero();
-    Eigen::Matrix2d traced_cov_mm2 = Eigen::Matrix2d::Zero();
 };
 
 // Designs the patch centred at `centre_mm` (on the lens) that throws `kernel`
