@@ -7,7 +7,6 @@
 
 #include "caustic/core/error.h"
 #include "caustic/core/micropatch.h"
-#include "caustic/core/photon_tracer.h"
 #include "cli/material_config.h"
 #include "cli/parse.h"
 
@@ -52,14 +51,7 @@ void runPatch(const PatchCommand& c) {
     const Micropatch patch = designMicropatch(kernel, Eigen::Vector2d::Zero(), o);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // Trace the result once, for the operator: what the patch throws.
-    TraceOptions t;
-    t.photons = 1'000'000;
-    t.point_light = o.light.point;
-    t.light_mm = o.light.position_mm;
-    t.wall.pixel_mm = o.size_mm;
-    t.wall.nx = t.wall.ny = 1;
-    if (o.light.point) t.emission_margin_mm = o.size_mm;
-    const TraceResult traced = tracePhotons(patch.surface, t);
+    const TraceResult traced = traceMicropatch(patch, o, 1'000'000);
     writeSurface(c.output, patch.surface);
     spdlog::info("{} x {} facets of {:.4f} mm, height range {:.4f} mm, integration residual {:.2e} (RMS slope), {:.1f} ms",
                  o.facets, o.facets, o.size_mm / o.facets, patch.height_range_mm, patch.residual_rms, 1e3 * seconds);

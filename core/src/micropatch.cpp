@@ -8,7 +8,6 @@
 #include <string>
 
 #include "caustic/core/error.h"
-#include "caustic/core/photon_tracer.h"
 
 namespace caustic {
 
@@ -187,10 +186,13 @@ Micropatch designOnce(const Gaussian& kernel, const Eigen::Vector2d& centre, con
     return out;
 }
 
-TraceResult traceAlone(const Micropatch& patch, const MicropatchOptions& o) {
+}  // namespace
+
+TraceResult traceMicropatch(const Micropatch& patch, const MicropatchOptions& o, std::int64_t photons,
+                            std::uint64_t seed) {
     TraceOptions t;
-    t.photons = o.correction_photons;
-    t.seed = 0x5eed;
+    t.photons = photons;
+    t.seed = seed;
     t.point_light = o.light.point;
     t.light_mm = o.light.position_mm;
     t.wall.pixel_mm = std::max(o.size_mm, 1e-9);  // only the moments are used
@@ -199,16 +201,14 @@ TraceResult traceAlone(const Micropatch& patch, const MicropatchOptions& o) {
         // A lone patch inside a larger block: its milled face is lit through
         // the flat face beyond its own footprint, up to the lateral run of the
         // steepest ray through the thickest glass (air's angle bounds glass's).
-        const auto [lo, hi] = std::minmax_element(patch.surface.thickness_mm.begin(), patch.surface.thickness_mm.end());
-        (void)lo;
+        const double thickest =
+            *std::max_element(patch.surface.thickness_mm.begin(), patch.surface.thickness_mm.end());
         const Eigen::Vector2d centre = patch.surface.origin_mm + Eigen::Vector2d::Constant(0.5 * o.size_mm);
         const double reach = (o.light.position_mm.head<2>() - centre).norm() + o.size_mm;
-        t.emission_margin_mm = 1.5 * double(*hi) * reach / o.light.position_mm.z() + 2.0 * patch.surface.pixel_mm;
+        t.emission_margin_mm = 1.5 * thickest * reach / o.light.position_mm.z() + 2.0 * patch.surface.pixel_mm;
     }
     return tracePhotons(patch.surface, t);
 }
-
-}  // namespace
 
 Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centre, const MicropatchOptions& o,
                             const GradientIntegrator* integrator) {
@@ -221,7 +221,7 @@ Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centr
     Gaussian design = kernel;
     Micropatch patch = designOnce(design, centre, o, integrator);
     for (int round = 0; round < o.moment_corrections; ++round) {
-        const TraceResult r = traceAlone(patch, o);
+        const TraceResult r = traceMicropatch(patch, o, o.correction_photons, 0x5eed);
         // Shift the design by what the caustic missed; stop if that would leave
         // the covariance indefinite (a kernel far too small to design).
         Gaussian next = design;

@@ -6,6 +6,7 @@
 
 #include "caustic/core/gaussian_mixture.h"
 #include "caustic/core/gradient_integration.h"
+#include "caustic/core/photon_tracer.h"
 #include "caustic/core/surface.h"
 
 namespace caustic {
@@ -50,6 +51,12 @@ struct Micropatch {
 // patches with the same facet count; null builds one.
 Micropatch designMicropatch(const Gaussian& kernel, const Eigen::Vector2d& centre_mm, const MicropatchOptions& options,
                             const GradientIntegrator* integrator = nullptr);
+
+// Traces a designed patch alone, lit as `options` says (a point light also
+// through the flat face around it, as inside a larger lens), for its caustic's
+// mean and covariance. The moment corrections use it.
+TraceResult traceMicropatch(const Micropatch& patch, const MicropatchOptions& options, std::int64_t photons,
+                            std::uint64_t seed = 1);
 
 // The pieces, for tests and for the assembly.
 
