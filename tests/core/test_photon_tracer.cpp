@@ -107,6 +107,17 @@ struct Moments {
     }
 };
 
+// The traced landing moments against a reference: the mean within
+// `mean_tol` of the reference's spread, the covariance within `cov_tol`
+// (relative, Frobenius).
+void expectLandingMatches(const TraceResult& r, const Moments& ref, double mean_tol, double cov_tol) {
+    const Eigen::Matrix2d cov = ref.cov();
+    const double spread = std::sqrt(cov.trace());
+    EXPECT_NEAR(r.mean_mm.x(), ref.mean().x(), mean_tol * spread);
+    EXPECT_NEAR(r.mean_mm.y(), ref.mean().y(), mean_tol * spread);
+    EXPECT_NEAR((r.cov_mm2 - cov).norm() / cov.norm(), 0.0, cov_tol);
+}
+
 // Integrates f over the rectangle [x0, x1] x [y0, y1], panels x panels tiles
 // of an n-point Gauss rule.
 void integrateRectangle(double x0, double x1, double y0, double y1, int panels, int n,
@@ -388,18 +399,14 @@ TEST_P(PhotonTracerModes, PointLightThroughASlabLandsWhereTheClosedFormSays) {
     // moments; tolerances are about 10 of that.
     const double kept = (a.on_image_power + a.off_image_power) / a.traced_power;
     EXPECT_NEAR(kept, ref.w / traced, 2e-4);
-    const Eigen::Matrix2d cov = ref.cov();
-    const double spread = std::sqrt(cov.trace());
-    EXPECT_NEAR(r.mean_mm.x(), ref.mean().x(), 2e-4 * spread);
-    EXPECT_NEAR(r.mean_mm.y(), ref.mean().y(), 2e-4 * spread);
-    EXPECT_NEAR((r.cov_mm2 - cov).norm() / cov.norm(), 0.0, 4e-4);
+    expectLandingMatches(r, ref, 2e-4, 4e-4);
     // Without the glass the rays would land elsewhere: a check with teeth.
     Moments no_glass;
     integrateRectangle(0, w, 0, hgt, 8, 16, [&](double x, double y, double dw) {
         const Eigen::Vector2d e(x, y);
         no_glass.add(dw * pointIrradiance(light, w, hgt, e), e + kD / h * (e - l));
     });
-    EXPECT_GT((no_glass.cov() - cov).norm() / cov.norm(), 20 * 4e-4);
+    EXPECT_GT((no_glass.cov() - ref.cov()).norm() / ref.cov().norm(), 20 * 4e-4);
     expectAccountingSums(r);
 }
 
@@ -427,11 +434,7 @@ TEST_P(PhotonTracerModes, EmissionMarginLightsAPieceOfALargerLens) {
     EXPECT_NEAR(a.traced_power, traced, 1e-6 * traced);
     const double kept = a.on_image_power + a.off_image_power;
     EXPECT_NEAR(kept / ref.w, 1.0, 5e-4);
-    const Eigen::Matrix2d cov = ref.cov();
-    const double spread = std::sqrt(cov.trace());
-    EXPECT_NEAR(r.mean_mm.x(), ref.mean().x(), 5e-4 * spread);
-    EXPECT_NEAR(r.mean_mm.y(), ref.mean().y(), 5e-4 * spread);
-    EXPECT_NEAR((r.cov_mm2 - cov).norm() / cov.norm(), 0.0, 1e-3);
+    expectLandingMatches(r, ref, 5e-4, 1e-3);
     expectAccountingSums(r);
 
     o.emission_margin_mm = 0.0;
@@ -497,11 +500,7 @@ TEST_P(PhotonTracerModes, PointLightThroughAPrismLandsWhereTheClosedFormSays) {
     EXPECT_GT(a.lost, 0);
     const double kept = (a.on_image_power + a.off_image_power) / a.traced_power;
     EXPECT_NEAR(kept, ref.w / traced, 2e-4);
-    const Eigen::Matrix2d cov = ref.cov();
-    const double spread = std::sqrt(cov.trace());
-    EXPECT_NEAR(r.mean_mm.x(), ref.mean().x(), 2e-4 * spread);
-    EXPECT_NEAR(r.mean_mm.y(), ref.mean().y(), 2e-4 * spread);
-    EXPECT_NEAR((r.cov_mm2 - cov).norm() / cov.norm(), 0.0, 4e-4);
+    expectLandingMatches(r, ref, 2e-4, 4e-4);
     expectAccountingSums(r);
 }
 
@@ -556,11 +555,7 @@ TEST_P(PhotonTracerModes, PointLightOffASteepMirrorMarchesToTheRightPoint) {
     EXPECT_GT(a.lost, 0);  // off the far edges in y
     const double kept = (a.on_image_power + a.off_image_power) / a.traced_power;
     EXPECT_NEAR(kept, ref.w / traced, 5e-4);
-    const Eigen::Matrix2d cov = ref.cov();
-    const double spread = std::sqrt(cov.trace());
-    EXPECT_NEAR(r.mean_mm.x(), ref.mean().x(), 5e-4 * spread);
-    EXPECT_NEAR(r.mean_mm.y(), ref.mean().y(), 5e-4 * spread);
-    EXPECT_NEAR((r.cov_mm2 - cov).norm() / cov.norm(), 0.0, 1e-3);
+    expectLandingMatches(r, ref, 5e-4, 1e-3);
     expectAccountingSums(r);
 }
 
