@@ -16,7 +16,8 @@ class ProgressBar {
     ProgressBar(const ProgressBar&) = delete;
     ProgressBar& operator=(const ProgressBar&) = delete;
 
-    void update(std::string_view stage, double fraction);
+    // `detail` goes after the bar ("412/9000 done, ETA 1:02:03"); a new detail alone redraws.
+    void update(std::string_view stage, double fraction, std::string_view detail = {});
     // Clears the line; call before printing anything else.
     void finish();
     // A callback for core's long steps.
@@ -28,6 +29,7 @@ class ProgressBar {
     bool enabled_;
     bool drawn_ = false;
     std::string stage_;
+    std::string detail_;
     int last_permille_ = -1;
     std::chrono::steady_clock::time_point stage_start_;
     std::chrono::steady_clock::time_point last_draw_;

@@ -12,12 +12,15 @@
 #include "caustic/core/error.h"
 #include "caustic/core/pfm.h"
 #include "caustic/machine/device_link.h"
+#include "caustic/machine/grbl_device.h"
 #include "caustic/machine/journal.h"
 #include "caustic/machine/port_lock.h"
 #include "caustic/machine/roland_device.h"
 #include "caustic/machine/streamer.h"
 #include "caustic/machine/termios_transport.h"
 #include "caustic/planner/machine.h"
+#include "caustic/postproc/post_options.h"
+#include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
 #include "cli/machine_config.h"
 #include "cli/progress_bar.h"
@@ -37,11 +40,35 @@ planner::Machine loadMachine(const std::optional<std::filesystem::path>& path) {
     return path ? readMachine(*path) : planner::Machine{};
 }
 
+// The language: the sidecar's (PROGRAM.json, as `caustic post` writes it), else the extension's.
+postproc::Language programLanguage(const std::filesystem::path& path) {
+    const std::filesystem::path sidecar = postproc::metadataPath(path);
+    std::ifstream in(sidecar, std::ios::binary);
+    if (in) {
+        try {
+            const nlohmann::json j = nlohmann::json::parse(in);
+            if (j.contains("language")) {
+                const std::string l = j.at("language").get<std::string>();
+                if (l == "rml") return postproc::Language::Rml1;
+                if (l == "gcode") return postproc::Language::Gcode;
+                throw InputError(sidecar.string() + ": language must be rml or gcode, got '" + l + "'");
+            }
+        } catch (const nlohmann::json::exception& e) {
+            throw InputError(sidecar.string() + ": " + e.what());
+        }
+    }
+    return postproc::languageOfFile(path);
+}
+
 postproc::ParsedProgram loadProgram(const std::filesystem::path& path, const postproc::ReadOptions& read) {
-    const postproc::Language lang = postproc::languageOfFile(path);
-    if (lang != postproc::Language::Rml1)
-        throw InputError(path.string() + ": only RML-1 programs can be sent or dry-run (the grbl device and streamer are not built yet)");
-    return postproc::readProgramFile(path, lang, read);
+    return postproc::readProgramFile(path, programLanguage(path), read);
+}
+
+// The grbl simulator's soft limits: the machine's envelope around the stock, and the stock's floor.
+machine::GrblDeviceOptions grblLimits(machine::GrblDeviceOptions o, const planner::Machine& m, const planner::Stock& stock) {
+    o.limits_mm = postproc::envelopeInWorkFrame(m, stock);
+    o.floor_z_mm = -stock.thickness_mm;
+    return o;
 }
 
 std::string hms(double s) {
@@ -55,14 +82,15 @@ std::string hms(double s) {
 
 void addSendCommand(CLI::App& app, SendCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("send", "Stream a program to the mill (or to the simulator), with a journal to resume from");
-    sub->add_option("PROGRAM", c.program, "Program (.rml)")->required();
+    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code; the sidecar PROGRAM.json names the language if any)")->required();
     CLI::Option* port = sub->add_option("--port", c.port, "Serial port (/dev/ttyUSB0) or pseudo-terminal (/dev/pts/N)");
-    CLI::Option* sim = sub->add_flag("--simulate", c.simulate, "Send to the in-process Roland simulator");
+    CLI::Option* sim = sub->add_flag("--simulate", c.simulate, "Send to the in-process simulator (Roland for RML-1, grbl for G-code)");
     port->excludes(sim);
     sub->add_option("--journal", c.journal, "Journal file: what the device confirmed (append-only)");
     sub->add_flag("--resume", c.resume, "Resume from the journal's first unconfirmed command");
-    sub->add_option("--baud", c.baud, "Baud rate (default 9600)");
-    sub->add_option("--flow", c.flow, "Flow control: rtscts (default), dtrdsr, xonxoff or none");
+    sub->add_option("--baud", c.baud, "Baud rate (default 9600 for RML-1, 115200 for G-code)");
+    sub->add_option("--flow", c.flow, "Flow control: rtscts, dtrdsr, xonxoff or none (default rtscts for RML-1, none for G-code)");
+    sub->add_option("--grbl-mode", c.grbl_mode, "G-code streaming: char-count (default) or send-response");
     sub->add_option("--machine", c.machine, "Machine file (default: the built-in Roland EGX-600)");
     sub->add_option("--poll-s", c.poll_interval_s, "Status query interval (s, default 0.25)");
     sub->add_option("--reply-timeout-s", c.reply_timeout_s, "An unanswered query means a stalled device (s, default 5)");
@@ -72,7 +100,7 @@ void addSendCommand(CLI::App& app, SendCommand& c, bool& selected) {
 
 void addDryRunCommand(CLI::App& app, DryRunCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("dry-run", "Run a program on the simulated mill: the as-milled stock and the simulated time");
-    sub->add_option("PROGRAM", c.program, "Program (.rml)")->required();
+    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code)")->required();
     sub->add_option("-o,--output", c.output, "As-milled stock (PFM, machine-frame z in mm; JSON sidecar beside it)")->required();
     sub->add_option("--machine", c.machine, "Machine file (default: the built-in Roland EGX-600)");
     sub->add_option("--tool", c.tool, "Tool file (default: the built-in C2-171-010K, 30 degree cone: unverified)");
@@ -84,7 +112,7 @@ void addDryRunCommand(CLI::App& app, DryRunCommand& c, bool& selected) {
 void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("device-sim", "A simulated mill on a pseudo-terminal (for tests)");
     sub->group("");  // hidden
-    sub->add_option("--dialect", c.dialect, "rml");
+    sub->add_option("--dialect", c.dialect, "rml or gcode");
     sub->add_option("--port-file", c.port_file, "Write the pty's path here")->required();
     sub->add_option("--log", c.log, "Executed commands, one a line");
     sub->add_option("--machine", c.machine, "Machine file");
@@ -94,9 +122,10 @@ void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& c, bool& selected) {
     sub->add_option("--time-scale", c.time_scale, "Device seconds per real second");
     sub->add_option("--stall-after", c.stall_after, "Fault: go silent after this many commands");
     sub->add_option("--error-at", c.error_at, "Fault: this command (0-based) fails");
-    sub->add_option("--error-code", c.error_code, "Fault: with this ESC.E code");
+    sub->add_option("--error-code", c.error_code, "Fault: with this code (ESC.E; grbl error:N)");
     sub->add_option("--garbage-after", c.garbage_after, "Fault: answer garbage after this many commands");
     sub->add_option("--hangup-after", c.hangup_after, "Fault: close the pty after this many commands, then open a new one");
+    sub->add_flag("--power-cut", c.power_cut, "Fault: with --hangup-after, the device also loses power (its buffer and modal state)");
     sub->add_option("--idle-exit-s", c.idle_exit_s, "Exit after this long with nothing to do (s)");
     sub->callback([&selected] { selected = true; });
 }
@@ -104,10 +133,12 @@ void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& c, bool& selected) {
 void runSend(const SendCommand& c, bool show_progress, const std::string& command_line) {
     if (!c.port && !c.simulate) throw InputError("send: give --port P or --simulate");
     if (c.resume && !c.journal) throw InputError("send: --resume needs --journal F");
+    const bool gcode = programLanguage(c.program) == postproc::Language::Gcode;
     machine::SerialSettings settings;
-    settings.baud = c.baud;
-    settings.flow = machine::parseFlowControl(c.flow);
+    settings.baud = c.baud.value_or(gcode ? 115200 : 9600);
+    settings.flow = machine::parseFlowControl(c.flow.value_or(gcode ? "none" : "rtscts"));
     machine::checkSettings(settings);
+    const machine::GrblMode grbl_mode = machine::parseGrblMode(c.grbl_mode);
     const planner::Machine m = loadMachine(c.machine);
     postproc::ReadOptions read;
     read.machine = m;
@@ -118,6 +149,7 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     o.poll_interval_s = c.poll_interval_s;
     o.reply_timeout_s = c.reply_timeout_s;
     o.stall_timeout_s = c.stall_timeout_s;
+    o.grbl_mode = grbl_mode;
     std::optional<machine::Journal> journal;
     const std::uint64_t hash = machine::programHash(program.program.text);
     if (c.journal) {
@@ -139,11 +171,14 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
         o.journal = &*journal;
     }
 
-    std::unique_ptr<machine::RolandDevice> device;
+    std::unique_ptr<machine::Device> device;
     std::unique_ptr<machine::Transport> link;
     std::optional<machine::PortLock> lock;
     if (c.simulate) {
-        device = std::make_unique<machine::RolandDevice>(m, machine::RolandDeviceOptions{}, read);
+        if (gcode)
+            device = std::make_unique<machine::GrblDevice>(m, machine::GrblDeviceOptions{}, read);
+        else
+            device = std::make_unique<machine::RolandDevice>(m, machine::RolandDeviceOptions{}, read);
         device->keepMoves(false);
         link = std::make_unique<machine::SimulatedLink>(*device, planner::linkBytesPerSecond(m));
     } else {
@@ -158,10 +193,11 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     o.control = &g_control;
     ProgressBar bar(show_progress);
     o.progress = [&](const machine::StreamProgress& p) {
-        bar.update(p.paused ? "send (paused)" : "send", p.total ? static_cast<double>(p.done) / p.total : 1.0);
+        bar.update(p.paused ? "paused" : "send", p.total ? static_cast<double>(p.done) / p.total : 1.0,
+                   std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s));
     };
-    spdlog::info("{}: {} commands, {} bytes to {}{}", c.program.string(), n, program.program.text.size(), link->name(),
-                 o.resume_from ? ", resuming at command " + std::to_string(o.resume_from + 1) : "");
+    spdlog::info("{}: {} commands, {} bytes to {}{}{}", c.program.string(), n, program.program.text.size(), link->name(),
+                 gcode ? " (grbl, " + machine::toString(grbl_mode) + ")" : "", o.resume_from ? ", resuming at command " + std::to_string(o.resume_from + 1) : "");
     machine::StreamResult r;
     try {
         r = machine::streamProgram(program, *link, m, read, o);
@@ -191,19 +227,30 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     const int ny = static_cast<int>(std::ceil(stock.size_y_mm / c.pixel_mm - 1e-9));
     if (static_cast<double>(nx) * ny > 4e8) throw InputError("--pixel-mm " + std::to_string(c.pixel_mm) + " makes too many pixels");
 
-    machine::RolandDeviceOptions dopt;
-    dopt.buffer_bytes = 1 << 20;  // the link's speed is what matters here, not the handshake
-    machine::RolandDevice device(m, dopt, read);
-    machine::SimulatedLink link(device, planner::linkBytesPerSecond(m));
+    const bool gcode = program.program.language == postproc::Language::Gcode;
+    std::unique_ptr<machine::Device> device;
+    if (gcode) {
+        // grbl's own 128-byte buffer, character counting: the link and the device as they would run.
+        device = std::make_unique<machine::GrblDevice>(m, grblLimits({}, m, stock), read);
+    } else {
+        machine::RolandDeviceOptions dopt;
+        dopt.buffer_bytes = 1 << 20;  // the link's speed is what matters here, not the handshake
+        device = std::make_unique<machine::RolandDevice>(m, dopt, read);
+    }
+    machine::SimulatedLink link(*device, planner::linkBytesPerSecond(m));
     machine::StreamOptions o;
     ProgressBar bar(show_progress);
-    o.progress = [&](const machine::StreamProgress& p) { bar.update("dry-run", p.total ? double(p.done) / p.total : 1.0); };
+    o.progress = [&](const machine::StreamProgress& p) {
+        bar.update("dry-run", p.total ? double(p.done) / p.total : 1.0,
+                   std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s) + " (machine)");
+    };
     const machine::StreamResult r = machine::streamProgram(program, link, m, read, o);
     bar.finish();
-    const double machine_s = device.executed().empty() ? 0.0 : device.executed().back().end_s - device.executed().front().start_s;
+    const auto& executed = device->executed();
+    const double machine_s = executed.empty() ? 0.0 : executed.back().end_s - executed.front().start_s;
 
     const planner::Heightmap start(nx, ny, c.pixel_mm, 0.0, 0.0, 0.0);
-    const planner::Heightmap milled = machine::milledStock(start, device.moves(), tool);
+    const planner::Heightmap milled = machine::milledStock(start, device->moves(), tool);
     FloatMap map;
     map.width = nx;
     map.height = ny;
@@ -221,35 +268,52 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     j["stock"] = {{"name", stock.name}, {"size_mm", {stock.size_x_mm, stock.size_y_mm}}, {"top_z_mm", 0.0}};
     j["tool"] = tool.name;
     j["commands"] = program.program.commands.size();
-    j["moves"] = device.moves().size();
+    j["language"] = gcode ? "gcode" : "rml";
+    j["moves"] = device->moves().size();
     j["simulated_time_s"] = r.elapsed_s;
     j["machine_time_s"] = machine_s;
     j["removed_mm3"] = removed_mm3;
-    j["overflow_bytes"] = device.overflowBytes();
+    j["overflow_bytes"] = device->overflowBytes();
+    j["peak_buffer_bytes"] = device->peakBufferBytes();
     std::filesystem::path sidecar = c.output;
     sidecar.replace_extension(".json");
     const std::string pfm = encodePfm(map);
     writeFileAtomically(c.output, pfm);
     writeFileAtomically(sidecar, j.dump(2) + "\n");
     spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}",
-                 program.program.commands.size(), device.moves().size(), hms(r.elapsed_s), removed_mm3,
+                 program.program.commands.size(), device->moves().size(), hms(r.elapsed_s), removed_mm3,
                  c.output.string(), sidecar.string());
 }
 
 void runDeviceSim(const DeviceSimCommand& c) {
-    if (c.dialect != "rml") throw InputError("device-sim: --dialect must be rml (the grbl device is not built yet), got " + c.dialect);
+    if (c.dialect != "rml" && c.dialect != "gcode") throw InputError("device-sim: --dialect must be rml or gcode, got " + c.dialect);
     const planner::Machine m = loadMachine(c.machine);
     postproc::ReadOptions read;
     read.machine = m;
-    machine::RolandDeviceOptions o;
-    o.buffer_bytes = c.buffer_bytes;
-    o.stop_free_bytes = c.stop_free_bytes;
-    o.resume_free_bytes = c.resume_free_bytes;
-    o.faults.stall_after_commands = c.stall_after;
-    o.faults.error_at_command = c.error_at;
-    o.faults.error_code = c.error_code;
-    o.faults.garbage_after_commands = c.garbage_after;
-    machine::RolandDevice device(m, o, read);
+    machine::DeviceFaults faults;
+    faults.stall_after_commands = c.stall_after;
+    faults.error_at_command = c.error_at;
+    faults.garbage_after_commands = c.garbage_after;
+    std::unique_ptr<machine::Device> owned;
+    machine::GrblDevice* grbl = nullptr;
+    if (c.dialect == "gcode") {
+        machine::GrblDeviceOptions o = grblLimits({}, m, planner::Stock{});
+        o.rx_buffer_bytes = c.buffer_bytes.value_or(128);
+        o.faults = faults;
+        o.faults.error_code = c.error_code.value_or(20);
+        auto d = std::make_unique<machine::GrblDevice>(m, o, read);
+        grbl = d.get();
+        owned = std::move(d);
+    } else {
+        machine::RolandDeviceOptions o;
+        o.buffer_bytes = c.buffer_bytes.value_or(2048);
+        o.stop_free_bytes = c.stop_free_bytes;
+        o.resume_free_bytes = c.resume_free_bytes;
+        o.faults = faults;
+        o.faults.error_code = c.error_code.value_or(13);
+        owned = std::make_unique<machine::RolandDevice>(m, o, read);
+    }
+    machine::Device& device = *owned;
     device.keepMoves(false);
     std::FILE* log = nullptr;
     if (c.log) {
@@ -277,6 +341,7 @@ void runDeviceSim(const DeviceSimCommand& c) {
         ::close(pty.slave_fd);
         if (end == machine::ServeEnd::hangup && hangups-- > 0) {
             s.hangup_after_commands = -1;
+            if (c.power_cut) device.powerCycle();
             continue;
         }
         break;
@@ -284,6 +349,8 @@ void runDeviceSim(const DeviceSimCommand& c) {
     if (log) std::fclose(log);
     spdlog::info("device-sim: {} commands executed, {} bytes overflowed, peak buffer {} bytes", device.executed().size(),
                  device.overflowBytes(), device.peakBufferBytes());
+    std::fprintf(stderr, "device-sim: peak buffer %zu bytes, overflow %zu bytes%s\n", device.peakBufferBytes(),
+                 device.overflowBytes(), grbl && grbl->alarm() ? ", in alarm" : "");
     if (device.overflowBytes() > 0) std::fprintf(stderr, "device-sim: OVERFLOW %zu bytes\n", device.overflowBytes());
 }
 

@@ -13,13 +13,14 @@
 namespace caustic::cli {
 
 struct SendCommand {
-    std::filesystem::path program;             // .rml
+    std::filesystem::path program;             // .rml (RML-1) or .nc (G-code)
     std::optional<std::string> port;           // /dev/ttyUSB0, /dev/pts/N
-    bool simulate = false;                     // the in-process Roland simulator instead of a port
+    bool simulate = false;                     // the in-process simulator (Roland or grbl, by the program) instead of a port
     std::optional<std::filesystem::path> journal;
     bool resume = false;                       // continue from the journal's first unconfirmed command
-    int baud = 9600;
-    std::string flow = "rtscts";
+    std::optional<int> baud;                   // default 9600 (RML-1), 115200 (G-code)
+    std::optional<std::string> flow;           // default rtscts (RML-1), none (G-code)
+    std::string grbl_mode = "char-count";      // G-code: char-count or send-response
     std::optional<std::filesystem::path> machine;  // machine file; default: the built-in EGX-600
     double poll_interval_s = 0.25;
     double reply_timeout_s = 5.0;
@@ -36,19 +37,20 @@ struct DryRunCommand {
 };
 
 struct DeviceSimCommand {
-    std::string dialect = "rml";
+    std::string dialect = "rml";                   // rml or gcode
     std::filesystem::path port_file;               // the pty's path, one line per pty (a new one after a hang-up), newest last
     std::optional<std::filesystem::path> log;      // executed commands, one a line
     std::optional<std::filesystem::path> machine;
-    std::size_t buffer_bytes = 2048;
+    std::optional<std::size_t> buffer_bytes;       // default 2048 (rml), 128 (gcode)
     std::size_t stop_free_bytes = 64;
     std::size_t resume_free_bytes = 256;
     double time_scale = 1.0;
     long stall_after = -1;
     long error_at = -1;
-    int error_code = 13;
+    std::optional<int> error_code;                 // default 13 (rml ESC.E), 20 (gcode error:N)
     long garbage_after = -1;
     long hangup_after = -1;
+    bool power_cut = false;                        // with hangup_after: a power cut, not a pulled cable
     double idle_exit_s = 30.0;
 };
 

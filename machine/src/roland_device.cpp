@@ -148,6 +148,22 @@ double RolandDevice::nextEventS() const {
     return busy_ ? busy_until_s_ : std::numeric_limits<double>::infinity();
 }
 
+void RolandDevice::powerCycle() {
+    // The running command stops where it is (taken as its end: the simulator does
+    // not interpolate RML-1 moves); the buffer, the error and the modal state go.
+    postproc::ReadOptions r = reader_.options();
+    r.start_mm = reader_.state().position_mm;
+    reader_ = postproc::ProgramReader(postproc::Language::Rml1, r);
+    clock_.reset();
+    buffer_.clear();
+    output_.clear();
+    busy_ = false;
+    halted_ = false;
+    error_ = 0;
+    escape_state_ = 0;
+    ready_ = true;
+}
+
 std::string RolandDevice::takeOutput() {
     std::string out;
     out.swap(output_);

@@ -8,6 +8,7 @@
 
 #include "caustic/core/error.h"
 #include "caustic/machine/motion_clock.h"
+#include "grbl_streamer.h"
 
 namespace caustic::machine {
 namespace {
@@ -54,8 +55,7 @@ std::vector<double> commandTimes(const postproc::ParsedProgram& p, const planner
 
 std::vector<std::string> reentryCommands(const postproc::ParsedProgram& p, std::size_t k, const planner::Machine& machine,
                                          const postproc::ReadOptions& read, const StreamOptions& o) {
-    if (p.program.language != Language::Rml1)
-        throw InputError("resume: only RML-1 programs are streamed by this sender (G-code streaming is not built)");
+    if (p.program.language == Language::Gcode) return detail::grblReentry(p, k, machine, read, o);
     postproc::ProgramReader reader(Language::Rml1, read);
     std::vector<postproc::CanonicalMove> scratch;
     double highest_z = -1e300;
@@ -377,9 +377,8 @@ class RolandStreamer {
 
 StreamResult streamProgram(const postproc::ParsedProgram& program, Transport& link, const planner::Machine& machine,
                            const postproc::ReadOptions& read, const StreamOptions& options) {
-    if (program.program.language != Language::Rml1)
-        throw InputError("send: G-code streaming (grbl) is not built yet; only RML-1 programs can be sent");
     if (!program.errors.empty()) throw InputError("send: the program has errors: " + program.errors.front().describe());
+    if (program.program.language == Language::Gcode) return detail::streamGrbl(program, link, machine, read, options);
     RolandStreamer s(program, link, machine, read, options);
     return s.run();
 }

@@ -47,6 +47,9 @@ class Device {
     // When it next changes state without new input (+infinity when idle).
     virtual double nextEventS() const = 0;
     virtual double nowS() const = 0;
+    // Power off and on: what it held (buffer, modal state, the running command) is
+    // lost; the tool stays where it stopped.
+    virtual void powerCycle() = 0;
 
     const std::vector<ExecutedCommand>& executed() const { return executed_; }
     // The moves it executed, in order (for the material removal).

@@ -44,6 +44,7 @@ class RolandDevice : public Device {
     void advanceTo(double t_s) override;
     double nextEventS() const override;
     double nowS() const override { return now_s_; }
+    void powerCycle() override;
 
     std::size_t freeBytes() const { return options_.buffer_bytes - buffer_.size(); }
     bool idle() const { return !busy_ && buffer_.find(';') == std::string::npos; }

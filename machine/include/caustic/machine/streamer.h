@@ -19,6 +19,22 @@
 // so nothing is skipped, and a re-run command is an absolute move along the
 // same path (postproc marks which are repeatable; resuming refuses otherwise).
 //
+// G-code (grbl): the session starts with status queries ('?') until the device
+// is idle (it may still be running what an earlier session sent), then a soft
+// reset (0x18: a half-sent line from before goes; the banner comes back);
+// a device in alarm is refused. Lines go in send-response or char-count mode
+// (GrblMode); `ok` means a line is in the device's planner, not that it ran:
+// a command is confirmed (journal) once the '?' report's free planner blocks
+// show it has left the planner, or the device is idle with every line answered.
+// `error:N` and `ALARM:N` stop the job (naming the command and its line), as
+// do a stall, garbage and an unexpected banner (the device reset: a power
+// cut). Re-entry on resume (grbl):
+//   G21 G90 G94 G17;  G0 Z s;  G0 X x Y y;    up where the tool is, across at safe height
+//   S rpm M3;  G4 P spinup                     the spindle as it was (if it was on)
+//   G1 Z z F plunge;  F feed;  [G0]  [G91] [G20 F]  the modal state as it was
+// Abort (G-code): '!' (feed hold), 0x18 (soft reset: buffer and planner go),
+// "$X", "G21 G90", "G0 Z safe", "M5".
+//
 // Abort (StreamControl::abort, e.g. Ctrl-C): ESC.K (the device finishes its
 // current command and discards its buffer), then "!PZ s,s;PU;" (the tool
 // raised where it is) and "!MC0;" (spindle off). A device error (ESC.E non-zero),
@@ -48,6 +64,14 @@ class JobError : public std::runtime_error {
 
 enum class StreamControl : int { run = 0, pause = 1, abort = 2 };
 
+// How a G-code (grbl) program is streamed (see grbl_streamer below).
+enum class GrblMode {
+    char_count,     // lines in flight while their bytes fit the device's receive buffer (grbl's fast mode)
+    send_response,  // one line, then wait for its ok or error (grbl's recommended mode)
+};
+GrblMode parseGrblMode(const std::string& text, const std::string& flag = "--grbl-mode");
+std::string toString(GrblMode mode);
+
 struct StreamProgress {
     std::size_t done = 0;     // commands completed
     std::size_t total = 0;
@@ -64,6 +88,8 @@ struct StreamOptions {
     double spinup_s = 2.0;           // dwell after the spindle starts on resume (s)
     double plunge_feed_mm_s = 1.0;   // the re-entry's way down (mm/s)
     std::size_t resume_from = 0;     // first command to send; > 0: a resume (the re-entry goes first)
+    GrblMode grbl_mode = GrblMode::char_count;  // G-code programs only
+    std::size_t grbl_rx_bytes = 128;  // the grbl device's receive buffer (bytes), for char_count
     Journal* journal = nullptr;
     std::atomic<int>* control = nullptr;  // StreamControl, set from another thread or a signal handler
     std::function<void(const StreamProgress&)> progress;

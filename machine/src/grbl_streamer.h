@@ -1,0 +1,16 @@
+#pragma once
+// The grbl half of the streamer (streamer.h describes it); internal.
+
+#include "caustic/machine/streamer.h"
+
+namespace caustic::machine::detail {
+
+std::vector<std::string> grblReentry(const postproc::ParsedProgram& program, std::size_t k, const planner::Machine& machine,
+                                     const postproc::ReadOptions& read, const StreamOptions& options);
+
+StreamResult streamGrbl(const postproc::ParsedProgram& program, Transport& link, const planner::Machine& machine,
+                        const postproc::ReadOptions& read, const StreamOptions& options);
+
+std::string describeCommand(const postproc::ParsedProgram& program, std::size_t k);
+
+}  // namespace caustic::machine::detail
