@@ -250,6 +250,7 @@ void GrblDevice::receive(std::string_view bytes) {
         }
         rx_.push_back(ch);
         peak_buffer_bytes_ = std::max(peak_buffer_bytes_, rx_.size());
+        if (ch == '\n') work();  // the main loop takes a line as soon as it is complete
     }
     work();
 }
