@@ -1,74 +1,13 @@
 #include "cli/job_config.h"
 
-#include <toml++/toml.h>
-
 #include <cmath>
-#include <limits>
 #include <set>
 #include <string>
 
 #include "caustic/core/error.h"
+#include "cli/toml_reader.h"
 
 namespace caustic::cli {
-namespace {
-
-class TableReader {
-  public:
-    TableReader(const toml::table& table, std::string file, std::string name)
-        : table_(table), file_(std::move(file)), name_(std::move(name)) {}
-
-    template <class T>
-    void read(const char* key, T& out) {
-        known_.insert(key);
-        const toml::node* node = table_.get(key);
-        if (!node) return;
-        const std::string where = file_ + ": " + name_ + "." + key;
-        if constexpr (std::is_same_v<T, std::string>) {
-            if (!node->is_string()) throw InputError(where + " must be a string");
-            out = node->as_string()->get();
-        } else if constexpr (std::is_same_v<T, bool>) {
-            if (!node->is_boolean()) throw InputError(where + " must be true or false");
-            out = node->as_boolean()->get();
-        } else if constexpr (std::is_integral_v<T>) {
-            if (!node->is_integer()) throw InputError(where + " must be an integer");
-            const std::int64_t v = node->as_integer()->get();
-            if (v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
-                (v > 0 && static_cast<std::uint64_t>(v) > static_cast<std::uint64_t>(std::numeric_limits<T>::max())))
-                throw InputError(where + " is out of range: " + std::to_string(v));
-            out = static_cast<T>(v);
-        } else {
-            if (!node->is_number()) throw InputError(where + " must be a number");
-            out = node->is_integer() ? static_cast<double>(node->as_integer()->get()) : node->as_floating_point()->get();
-        }
-    }
-
-    void rejectUnknown() const {
-        for (const auto& [key, value] : table_)
-            if (!known_.count(std::string(key.str())))
-                throw InputError(file_ + ": unknown key " + name_ + "." + std::string(key.str()));
-    }
-
-  private:
-    const toml::table& table_;
-    std::string file_, name_;
-    std::set<std::string> known_;
-};
-
-}  // namespace
-
-namespace {
-
-toml::table parseToml(const std::string& file) {
-    try {
-        return toml::parse_file(file);
-    } catch (const toml::parse_error& e) {
-        const auto& where = e.source().begin;
-        throw InputError(file + ":" + std::to_string(where.line) + ":" + std::to_string(where.column) + ": " +
-                         std::string(e.description()));
-    }
-}
-
-}  // namespace
 
 void validate(const DesignJob& job, const std::string& where) {
     auto fail = [&](const std::string& what) { throw InputError(where + ": " + what); };
@@ -102,27 +41,22 @@ void validate(const DesignJob& job, const std::string& where) {
 
 void readJobFile(const std::filesystem::path& path, DesignJob& job) {
     const std::string file = path.string();
-    const toml::table root = parseToml(file);
-    static const std::set<std::string> kTables = {"job", "target", "decompose", "lens", "light",
-                                                  "assembly", "anneal", "simulate", "mesh"};
-    for (const auto& [key, value] : root) {
-        if (!kTables.count(std::string(key.str()))) throw InputError(file + ": unknown table [" + std::string(key.str()) + "]");
-        if (!value.is_table()) throw InputError(file + ": " + std::string(key.str()) + " must be a table");
-    }
+    const toml::table root = parseTomlFile(path);
+    checkTables(root, file, {"job", "target", "decompose", "lens", "light", "assembly", "anneal", "simulate", "mesh"});
     DecomposeOptions& o = job.decompose;
     if (const toml::table* t = root["job"].as_table()) {
-        TableReader r(*t, file, "job");
+        TableReader r(t, file, "job");
         std::string description;  // for people; read to check its type
         r.read("description", description);
         r.rejectUnknown();
     }
     if (const toml::table* target = root["target"].as_table()) {
-        TableReader r(*target, file, "target");
+        TableReader r(target, file, "target");
         r.read("width_mm", o.width_mm);
         r.rejectUnknown();
     }
     if (const toml::table* d = root["decompose"].as_table()) {
-        TableReader r(*d, file, "decompose");
+        TableReader r(d, file, "decompose");
         r.read("gaussians", o.gaussians);
         r.read("samples", o.samples);
         r.read("iterations", o.iterations);
@@ -138,7 +72,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
     }
     AssemblyOptions& a = job.assembly;
     if (const toml::table* t = root["lens"].as_table()) {
-        TableReader r(*t, file, "lens");
+        TableReader r(t, file, "lens");
         r.read("patch_mm", a.patch_mm);
         r.read("rows", a.rows);
         r.read("cols", a.cols);
@@ -163,7 +97,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         r.rejectUnknown();
     }
     if (const toml::table* t = root["light"].as_table()) {
-        TableReader r(*t, file, "light");
+        TableReader r(t, file, "light");
         std::string kind = a.optics.light.point ? "point" : "collimated";
         r.read("kind", kind);
         if (kind != "point" && kind != "collimated")
@@ -177,7 +111,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         r.rejectUnknown();
     }
     if (const toml::table* t = root["assembly"].as_table()) {
-        TableReader r(*t, file, "assembly");
+        TableReader r(t, file, "assembly");
         r.read("exact_assignment_max", a.assignment.exact_max);
         r.read("height_rounds", a.height_rounds);
         r.read("truncation_sigmas", a.truncation_sigmas);
@@ -194,7 +128,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         r.rejectUnknown();
     }
     if (const toml::table* t = root["anneal"].as_table()) {
-        TableReader r(*t, file, "anneal");
+        TableReader r(t, file, "anneal");
         r.read("sweeps", a.anneal.sweeps);
         r.read("initial_temperature", a.anneal.initial_temperature);
         r.read("final_temperature_ratio", a.anneal.final_temperature_ratio);
@@ -205,7 +139,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         r.rejectUnknown();
     }
     if (const toml::table* t = root["simulate"].as_table()) {
-        TableReader r(*t, file, "simulate");
+        TableReader r(t, file, "simulate");
         r.read("photons", job.simulate_photons);
         r.read("seed", job.simulate_seed);
         std::string normals = toString(job.simulate_normals);
@@ -218,7 +152,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         r.rejectUnknown();
     }
     if (const toml::table* t = root["mesh"].as_table()) {
-        TableReader r(*t, file, "mesh");
+        TableReader r(t, file, "mesh");
         r.read("grid_mm", job.mesh_grid_mm);
         r.read("format", job.mesh_format);
         r.rejectUnknown();

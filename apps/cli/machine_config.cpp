@@ -1,83 +1,18 @@
 #include "cli/machine_config.h"
 
-#include <toml++/toml.h>
-
 #include <cmath>
 #include <limits>
-#include <set>
 #include <string>
 
 #include "caustic/core/error.h"
+#include "cli/toml_reader.h"
 
 namespace caustic::cli {
 namespace {
 
-toml::table parseFile(const std::string& file) {
-    if (!std::filesystem::exists(file)) throw InputError(file + ": no such file");
-    try {
-        return toml::parse_file(file);
-    } catch (const toml::parse_error& e) {
-        const auto& where = e.source().begin;
-        throw InputError(file + ":" + std::to_string(where.line) + ":" + std::to_string(where.column) + ": " +
-                         std::string(e.description()));
-    }
-}
-
-// The root may hold only `tables`; each must be a table.
-void checkTables(const toml::table& root, const std::string& file, const std::set<std::string>& tables) {
-    for (const auto& [key, value] : root) {
-        if (!tables.count(std::string(key.str())))
-            throw InputError(file + ": unknown table [" + std::string(key.str()) + "]");
-        if (!value.is_table()) throw InputError(file + ": " + std::string(key.str()) + " must be a table");
-    }
-}
-
-class Reader {
-  public:
-    Reader(const toml::table* table, std::string file, std::string name)
-        : table_(table), file_(std::move(file)), name_(std::move(name)) {}
-
-    // Returns whether the key was present.
-    template <class T>
-    bool read(const char* key, T& out) {
-        known_.insert(key);
-        if (!table_) return false;
-        const toml::node* node = table_->get(key);
-        if (!node) return false;
-        const std::string where = file_ + ": " + name_ + "." + key;
-        if constexpr (std::is_same_v<T, std::string>) {
-            if (!node->is_string()) throw InputError(where + " must be a string");
-            out = node->as_string()->get();
-        } else if constexpr (std::is_integral_v<T>) {
-            if (!node->is_integer()) throw InputError(where + " must be an integer");
-            const std::int64_t v = node->as_integer()->get();
-            if (v < std::numeric_limits<T>::min() || v > std::numeric_limits<T>::max())
-                throw InputError(where + " is out of range: " + std::to_string(v));
-            out = static_cast<T>(v);
-        } else {
-            if (!node->is_number()) throw InputError(where + " must be a number");
-            out = node->is_integer() ? static_cast<double>(node->as_integer()->get()) : node->as_floating_point()->get();
-            if (!std::isfinite(out)) throw InputError(where + " must be finite");
-        }
-        return true;
-    }
-
-    void rejectUnknown() const {
-        if (!table_) return;
-        for (const auto& [key, value] : *table_)
-            if (!known_.count(std::string(key.str())))
-                throw InputError(file_ + ": unknown key " + name_ + "." + std::string(key.str()));
-    }
-
-  private:
-    const toml::table* table_;
-    std::string file_, name_;
-    std::set<std::string> known_;
-};
-
 void readConditions(const toml::table& root, const std::string& file, const char* name, planner::CuttingConditions& c,
                     bool layered) {
-    Reader r(root[name].as_table(), file, name);
+    TableReader r(root[name].as_table(), file, name);
     r.read("stepover_mm", c.stepover_mm);
     r.read("feed_mm_s", c.feed_mm_s);
     r.read("plunge_feed_mm_s", c.plunge_feed_mm_s);
@@ -93,12 +28,12 @@ void readConditions(const toml::table& root, const std::string& file, const char
 
 planner::Machine readMachine(const std::filesystem::path& path) {
     const std::string file = path.string();
-    const toml::table root = parseFile(file);
+    const toml::table root = parseTomlFile(path);
     checkTables(root, file, {"machine"});
     const toml::table* t = root["machine"].as_table();
     if (!t) throw InputError(file + ": no [machine] table");
     planner::Machine m;
-    Reader r(t, file, "machine");
+    TableReader r(t, file, "machine");
     r.read("name", m.name);
     r.read("language", m.language);
     r.read("envelope_x_mm", m.envelope_x_mm);
@@ -129,13 +64,13 @@ planner::Machine readMachine(const std::filesystem::path& path) {
 
 planner::Tool readTool(const std::filesystem::path& path) {
     const std::string file = path.string();
-    const toml::table root = parseFile(file);
+    const toml::table root = parseTomlFile(path);
     checkTables(root, file, {"tool", "draft", "fine"});
     const toml::table* t = root["tool"].as_table();
     if (!t) throw InputError(file + ": no [tool] table");
     planner::Tool tool;
     tool.cone_angle_rad = std::numeric_limits<double>::quiet_NaN();  // no default: it must be measured
-    Reader r(t, file, "tool");
+    TableReader r(t, file, "tool");
     r.read("name", tool.name);
     std::string shape = "cone";
     r.read("shape", shape);
@@ -163,12 +98,12 @@ planner::Tool readTool(const std::filesystem::path& path) {
 
 planner::Stock readStock(const std::filesystem::path& path, const planner::Machine& machine) {
     const std::string file = path.string();
-    const toml::table root = parseFile(file);
+    const toml::table root = parseTomlFile(path);
     checkTables(root, file, {"stock"});
     const toml::table* t = root["stock"].as_table();
     if (!t) throw InputError(file + ": no [stock] table");
     planner::Stock s;
-    Reader r(t, file, "stock");
+    TableReader r(t, file, "stock");
     r.read("name", s.name);
     r.read("material", s.material);
     r.read("size_x_mm", s.size_x_mm);

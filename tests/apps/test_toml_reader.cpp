@@ -1,0 +1,79 @@
+// The one strict TOML reader behind job, material, machine, tool and stock files.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "caustic/core/error.h"
+#include "cli/material_config.h"
+#include "cli/toml_reader.h"
+#include "test_support.h"
+
+using namespace caustic;
+
+namespace {
+
+std::string errorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(TomlReader, ReadsEachTypeAndRefusesTheWrongOne) {
+    const toml::table t = toml::parse("d = 2.5\ni = 7\nn = -1\nb = true\ns = \"x\"\nw = 3\nbig = 300\nnan = nan\n");
+    cli::TableReader r(&t, "f.toml", "t");
+    double d = 0.0, w = 0.0;
+    int i = 0;
+    unsigned u = 5;
+    std::uint8_t small = 0;
+    bool b = false;
+    std::string s;
+    EXPECT_TRUE(r.read("d", d));
+    EXPECT_TRUE(r.read("i", i));
+    EXPECT_TRUE(r.read("b", b));
+    EXPECT_TRUE(r.read("s", s));
+    EXPECT_TRUE(r.read("w", w));  // an integer where a number is asked is a number
+    EXPECT_FALSE(r.read("absent", d));
+    EXPECT_EQ(d, 2.5);
+    EXPECT_EQ(i, 7);
+    EXPECT_TRUE(b);
+    EXPECT_EQ(s, "x");
+    EXPECT_EQ(w, 3.0);
+    EXPECT_EQ(errorOf([&] { r.read("n", u); }), "f.toml: t.n is out of range: -1");
+    EXPECT_EQ(u, 5u);
+    EXPECT_EQ(errorOf([&] { r.read("big", small); }), "f.toml: t.big is out of range: 300");
+    EXPECT_EQ(errorOf([&] { r.read("nan", d); }), "f.toml: t.nan must be finite");
+    EXPECT_EQ(errorOf([&] { r.read("d", i); }), "f.toml: t.d must be an integer");
+    EXPECT_EQ(errorOf([&] { r.read("s", d); }), "f.toml: t.s must be a number");
+    EXPECT_EQ(errorOf([&] { r.read("i", b); }), "f.toml: t.i must be true or false");
+    EXPECT_EQ(errorOf([&] { r.read("b", s); }), "f.toml: t.b must be a string");
+    EXPECT_EQ(errorOf([&] { r.rejectUnknown(); }), "");  // every key was asked for
+    const toml::table extra = toml::parse("known = 1\ntypo = 2\n");
+    cli::TableReader e(&extra, "f.toml", "t");
+    int known = 0;
+    e.read("known", known);
+    EXPECT_EQ(errorOf([&] { e.rejectUnknown(); }), "f.toml: unknown key t.typo");
+    cli::TableReader none(nullptr, "f.toml", "t");  // a table the file does not have
+    EXPECT_FALSE(none.read("known", known));
+    EXPECT_EQ(errorOf([&] { none.rejectUnknown(); }), "");
+}
+
+TEST(TomlReader, FilesAndTables) {
+    test::TempDir dir;
+    EXPECT_EQ(errorOf([&] { cli::parseTomlFile(dir / "missing.toml"); }), (dir / "missing.toml").string() + ": no such file");
+    std::ofstream(dir / "bad.toml") << "[material]\nior = = 1\n";
+    EXPECT_EQ(errorOf([&] { cli::parseTomlFile(dir / "bad.toml"); }).rfind((dir / "bad.toml").string() + ":2:", 0), 0u);
+    const toml::table root = toml::parse("[a]\nx = 1\n[b]\ny = 2\n");
+    EXPECT_EQ(errorOf([&] { cli::checkTables(root, "f.toml", {"a", "b"}); }), "");
+    EXPECT_EQ(errorOf([&] { cli::checkTables(root, "f.toml", {"a"}); }), "f.toml: unknown table [b]");
+    EXPECT_EQ(errorOf([&] { cli::checkTables(toml::parse("a = 1\n"), "f.toml", {"a"}); }), "f.toml: a must be a table");
+    // Through a loader: a material's index may not be infinite, and may not be missing.
+    std::ofstream(dir / "inf.toml") << "[material]\nior = inf\n";
+    EXPECT_EQ(errorOf([&] { cli::readMaterial(dir / "inf.toml"); }), (dir / "inf.toml").string() + ": material.ior must be finite");
+    std::ofstream(dir / "none.toml") << "[material]\nname = \"glass\"\n";
+    EXPECT_EQ(errorOf([&] { cli::readMaterial(dir / "none.toml"); }), (dir / "none.toml").string() + ": material.ior is missing");
+}
