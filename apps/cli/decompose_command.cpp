@@ -35,7 +35,13 @@ std::filesystem::path siblingPath(const std::filesystem::path& output, const std
 
 void runDecompose(const DecomposeCommand& c, bool show_progress) {
     DecomposeOptions options;
-    if (c.job) applyJobFile(*c.job, options);
+    bool reflective = false;  // a mirror's job: the picture is laid mirrored (target.h)
+    if (c.job) {
+        applyJobFile(*c.job, options);
+        DesignJob job;
+        readJobFile(*c.job, job);
+        reflective = job.assembly.optics.reflective;
+    }
     if (c.gaussians) options.gaussians = *c.gaussians;
     if (c.samples) options.samples = *c.samples;
     if (c.iterations) options.iterations = *c.iterations;
@@ -46,7 +52,7 @@ void runDecompose(const DecomposeCommand& c, bool show_progress) {
     if (c.output.extension() != ".json")
         throw InputError(c.output.string() + ": the mixture is written as JSON; name it *.json");
 
-    const Target target = makeTarget(loadLuminance(c.image), options.width_mm);
+    const Target target = makeTarget(wallFromViewer(loadLuminance(c.image), reflective), options.width_mm);
     spdlog::info("{}: {} x {} pixels, {:.2f} x {:.2f} mm on the wall", c.image.string(), target.image.width,
                  target.image.height, target.width_mm, target.height_mm);
 
@@ -55,6 +61,7 @@ void runDecompose(const DecomposeCommand& c, bool show_progress) {
         ProgressBar bar(show_progress);
         d = decompose(target, options, bar.callback());
     }
+    d.mixture.mirrored_for_mirror = reflective;
     const Image render = renderMixture(d.mixture, target);
     const ImageComparison cmp = compareToTarget(target.image, render);
     const double inside = sum(render);
@@ -67,8 +74,8 @@ void runDecompose(const DecomposeCommand& c, bool show_progress) {
     Image scaled = render;
     const double scale = inside > 0.0 ? sum(target.image) / inside : 0.0;
     for (float& v : scaled.pixels) v = static_cast<float>(v * scale);
-    const std::string render_png = encodePngGrey8(encodeForDisplay(scaled, maxValue(target.image)));
-    const std::string ellipses_png = encodePngRgb8(drawKernelEllipses(d.mixture, target, 2));
+    const std::string render_png = encodePngGrey8(viewerFromWall(encodeForDisplay(scaled, maxValue(target.image)), reflective));
+    const std::string ellipses_png = encodePngRgb8(viewerFromWall(drawKernelEllipses(d.mixture, target, 2), reflective));
 
     writeJson(c.output, json);
     writeFileAtomically(siblingPath(c.output, "-render.png"), render_png);

@@ -26,13 +26,14 @@ nlohmann::json comparisonJson(const ImageComparison& c) {
     return {{"psnr_db", finiteOrNull(c.psnr_db)}, {"ssim", c.ssim}};
 }
 
-// An image scaled to the reference's flux, display-encoded with its white.
-std::string displayPng(const Image& linear, const Image& reference) {
+// A wall image scaled to the reference's flux, display-encoded with its white,
+// as someone facing the wall sees it.
+std::string displayPng(const Image& linear, const Image& reference, bool reflective) {
     Image scaled = linear;
     const double total = sum(linear);
     const double scale = total > 0.0 ? sum(reference) / total : 0.0;
     for (float& v : scaled.pixels) v = static_cast<float>(v * scale);
-    return encodePngGrey8(encodeForDisplay(scaled, maxValue(reference)));
+    return encodePngGrey8(viewerFromWall(encodeForDisplay(scaled, maxValue(reference)), reflective));
 }
 
 }  // namespace
@@ -63,14 +64,17 @@ void runDesign(const DesignCommand& c, bool show_progress) {
     const DesignJob job = designJob(c);
     if (std::filesystem::exists(c.output_dir) && !std::filesystem::is_directory(c.output_dir))
         throw InputError(c.output_dir.string() + ": exists and is not a directory");
-    const Target target = makeTarget(loadLuminance(c.image), job.decompose.width_mm);
-    spdlog::info("{}: {} x {} pixels, {:.2f} x {:.2f} mm on the wall", c.image.string(), target.image.width,
-                 target.image.height, target.width_mm, target.height_mm);
-
-    ProgressBar bar(show_progress);
+    // The picture is what someone facing the wall should see; a mirror's is laid mirrored (target.h).
+    const bool reflective = job.assembly.optics.reflective;
+    const Target target = makeTarget(wallFromViewer(loadLuminance(c.image), reflective), job.decompose.width_mm);
     Decomposition d;
     if (c.mixture) {
         d.mixture = readMixture(*c.mixture);
+        if (d.mixture.mirrored_for_mirror != reflective)
+            throw InputError(c.mixture->string() + (reflective ? ": was made for a lens, not a mirror (its picture is not "
+                                                                 "mirrored); decompose it with this job"
+                                                               : ": was made for a mirror (its picture is mirrored); "
+                                                                 "decompose it with this job"));
         if (std::abs(d.mixture.width_mm - target.width_mm) > 1e-6 * target.width_mm ||
             std::abs(d.mixture.height_mm - target.height_mm) > 1e-6 * target.height_mm)
             throw InputError(c.mixture->string() + ": its target is " + std::to_string(d.mixture.width_mm) + " x " +
@@ -79,8 +83,14 @@ void runDesign(const DesignCommand& c, bool show_progress) {
         if (static_cast<int>(d.mixture.gaussians.size()) != job.decompose.gaussians && job.assembly.rows)
             throw InputError(c.mixture->string() + ": has " + std::to_string(d.mixture.gaussians.size()) +
                              " kernels, the job's grid " + std::to_string(job.assembly.rows * job.assembly.cols));
-    } else {
+    }
+    spdlog::info("{}: {} x {} pixels, {:.2f} x {:.2f} mm on the wall", c.image.string(), target.image.width,
+                 target.image.height, target.width_mm, target.height_mm);
+
+    ProgressBar bar(show_progress);
+    if (!c.mixture) {
         d = decompose(target, job.decompose, bar.callback());
+        d.mixture.mirrored_for_mirror = reflective;
         bar.finish();
         spdlog::info("decomposed into {} kernels in {:.2f} s", d.mixture.gaussians.size(), d.timings.total_s);
     }
@@ -173,11 +183,11 @@ void runDesign(const DesignCommand& c, bool show_progress) {
     std::filesystem::create_directories(c.output_dir);
     const std::filesystem::path out = c.output_dir;
     writeJson(out / "mixture.json", mixture_json);
-    writeFileAtomically(out / "mixture-render.png", displayPng(render, target.image));
-    writeFileAtomically(out / "mixture-ellipses.png", encodePngRgb8(drawKernelEllipses(d.mixture, target, 2)));
+    writeFileAtomically(out / "mixture-render.png", displayPng(render, target.image, reflective));
+    writeFileAtomically(out / "mixture-ellipses.png", encodePngRgb8(viewerFromWall(drawKernelEllipses(d.mixture, target, 2), reflective)));
     writeSurface(out / "surface.pfm", a.surface);
-    writeFileAtomically(out / "caustic.png", displayPng(trace.irradiance, target.image));
-    writeFileAtomically(out / "caustic.pfm", encodePfm(toFloatMap(trace.irradiance)));
+    writeFileAtomically(out / "caustic.png", displayPng(trace.irradiance, target.image, reflective));
+    writeFileAtomically(out / "caustic.pfm", encodePfm(toFloatMap(viewerFromWall(trace.irradiance, reflective))));
     MeshOptions mesh_options;
     mesh_options.grid_mm = job.mesh_grid_mm;
     mesh_options.format = parseMeshFormat(job.mesh_format);

@@ -149,7 +149,7 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
     std::optional<Target> target;
     if (c.target) {
         const double width = c.target_width_mm.value_or(surface.widthMm());
-        Image picture = loadLuminance(*c.target);
+        Image picture = wallFromViewer(loadLuminance(*c.target), surface.reflective);  // target.h
         const double height = width * picture.height / picture.width;
         const Eigen::Vector2d centre = surface.origin_mm + 0.5 * Eigen::Vector2d(surface.widthMm(), surface.heightMm());
         target = makeTarget(std::move(picture), width, centre - 0.5 * Eigen::Vector2d(width, height));
@@ -186,8 +186,9 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
     } else {
         display = encodeForDisplay(r.irradiance, displayWhite(r.irradiance));
     }
-    const std::string png = encodePngGrey8(display);
-    const std::string pfm = encodePfm(toFloatMap(r.irradiance));
+    // Both pictures as someone facing the wall sees it (a mirror's wall is mirrored, target.h).
+    const std::string png = encodePngGrey8(viewerFromWall(std::move(display), surface.reflective));
+    const std::string pfm = encodePfm(toFloatMap(viewerFromWall(r.irradiance, surface.reflective)));
 
     std::string metrics_text;
     if (c.metrics) {

@@ -38,6 +38,7 @@ nlohmann::json mixtureToJson(const GaussianMixture& mixture) {
                         {"cov_mm2", {{g.cov_mm2(0, 0), g.cov_mm2(0, 1)}, {g.cov_mm2(1, 0), g.cov_mm2(1, 1)}}}});
     }
     j["gaussians"] = std::move(list);
+    j["mirrored_for_mirror"] = mixture.mirrored_for_mirror;
     return j;
 }
 
@@ -47,6 +48,10 @@ GaussianMixture mixtureFromJson(const nlohmann::json& j, const std::string& sour
     m.width_mm = finiteNumber(j, "width_mm", source);
     m.height_mm = finiteNumber(j, "height_mm", source);
     if (!(m.width_mm > 0.0) || !(m.height_mm > 0.0)) throw InputError(source + ": width_mm and height_mm must be positive");
+    if (j.contains("mirrored_for_mirror")) {  // absent in older files: made for a lens
+        if (!j.at("mirrored_for_mirror").is_boolean()) throw InputError(source + ": mirrored_for_mirror must be true or false");
+        m.mirrored_for_mirror = j.at("mirrored_for_mirror").get<bool>();
+    }
     if (!j.contains("gaussians") || !j.at("gaussians").is_array() || j.at("gaussians").empty())
         throw InputError(source + ": \"gaussians\" must be a non-empty array");
     const auto& list = j.at("gaussians");

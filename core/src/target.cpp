@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "caustic/core/error.h"
 
@@ -26,6 +28,31 @@ Target makeTarget(Image image, double width_mm, Eigen::Vector2d origin_mm) {
     t.origin_mm = origin_mm;
     t.image = std::move(image);
     return t;
+}
+
+namespace {
+
+template <class Pixel>
+void mirrorRows(std::vector<Pixel>& pixels, int width, int height, int channels) {
+    for (int y = 0; y < height; ++y) {
+        Pixel* row = pixels.data() + static_cast<std::size_t>(y) * width * channels;
+        for (int a = 0, b = width - 1; a < b; ++a, --b)
+            for (int k = 0; k < channels; ++k) std::swap(row[a * channels + k], row[b * channels + k]);
+    }
+}
+
+}  // namespace
+
+Image wallFromViewer(Image picture, bool reflective) {
+    if (reflective) mirrorRows(picture.pixels, picture.width, picture.height, 1);
+    return picture;
+}
+
+Image viewerFromWall(Image wall, bool reflective) { return wallFromViewer(std::move(wall), reflective); }
+
+RgbImage viewerFromWall(RgbImage wall, bool reflective) {
+    if (reflective) mirrorRows(wall.rgb, wall.width, wall.height, 3);
+    return wall;
 }
 
 }  // namespace caustic

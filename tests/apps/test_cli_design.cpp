@@ -4,6 +4,10 @@
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/error.h"
+#include "caustic/core/image_io.h"
+#include "caustic/core/metrics.h"
+#include "caustic/core/mixture_io.h"
+#include "caustic/core/photon_tracer.h"
 #include "caustic/core/surface.h"
 #include "cli/design_command.h"
 #include "cli/job_config.h"
@@ -134,4 +138,62 @@ TEST(DesignCommand, BadJobsAreOneLineAndWriteNothing) {
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("ior must exceed 1"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "air"));
+}
+
+// DESIGN.md's frame test for what people see: letter-f.png reads as an F in
+// caustic.png, for a lens and for a mirror (whose wall is seen facing +z, so its
+// picture is laid mirrored and shown mirrored back; target.h).
+TEST(DesignCommand, CausticPictureReadsAsTheFForALensAndForAMirror) {
+    TempDir dir;
+    const std::string small = test::readBytes(kSource + "/configs/jobs/small.toml");
+    const Image f = loadLuminance(kSource + "/examples/letter-f.png");
+    for (const bool reflective : {false, true}) {
+        std::string text = small;
+        text.replace(text.find("\"../materials/pmma.toml\""), std::string("\"../materials/pmma.toml\"").size(),
+                     "\"" + kSource + "/configs/materials/pmma.toml\"");
+        if (reflective) text.replace(text.find("[lens]\n"), 7, "[lens]\nreflective = true\n");
+        const auto job = writeJob(dir, reflective ? "mirror.toml" : "lens.toml", text);
+        const auto out = dir / (reflective ? "mirror" : "lens");
+        const auto r = test::runCaustic("design '" + kSource + "/examples/letter-f.png' -o '" + out.string() +
+                                            "' --job '" + job.string() + "' -q",
+                                        dir.path());
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        // The mixture's picture is the F; the caustic (too coarse at 8 x 8 to
+        // tell an F from its mirror by itself) is the mixture's picture.
+        const char* what = reflective ? " (mirror)" : " (lens)";
+        const Image mixture = loadLuminance(out / "mixture-render.png");
+        const Image caustic = loadLuminance(out / "caustic.png");
+        ASSERT_EQ(mixture.width, f.width);
+        ASSERT_EQ(caustic.width, f.width);
+        EXPECT_GT(compareToTarget(f, mixture).ssim, compareToTarget(test::mirroredImage(f, true), mixture).ssim + 0.1)
+            << what;
+        EXPECT_GT(compareToTarget(mixture, caustic).ssim,
+                  compareToTarget(test::mirroredImage(mixture, true), caustic).ssim + 0.1)
+            << what;
+        // In the optics frame (seen from +z), traced here and not by the command:
+        // a lens's wall holds the F, a mirror's the mirrored F, which its viewer,
+        // looking along +z, sees as an F.
+        const Surface lens = readSurface(out / "surface.pfm");
+        TraceOptions t;
+        t.photons = 2'000'000;
+        t.wall = footprintWallGrid(lens, lens.widthMm() / f.width);
+        ASSERT_EQ(t.wall.nx, f.width);
+        const Image optics = tracePhotons(lens, t).irradiance;
+        const double as_seen = compareToTarget(mixture, optics).ssim;
+        const double mirrored = compareToTarget(test::mirroredImage(mixture, true), optics).ssim;
+        if (reflective) EXPECT_GT(mirrored, as_seen + 0.1);
+        else EXPECT_GT(as_seen, mirrored + 0.1);
+        const GaussianMixture m = readMixture(out / "mixture.json");
+        EXPECT_EQ(m.mirrored_for_mirror, reflective);
+        EXPECT_EQ(lens.reflective, reflective);
+    }
+    // A lens's mixture cannot make a mirror: its picture faces the other way.
+    const auto r = test::runCaustic("design '" + kSource + "/examples/letter-f.png' -o '" + (dir / "wrong").string() +
+                                        "' --job '" + (dir / "mirror.toml").string() + "' --mixture '" +
+                                        (dir / "lens" / "mixture.json").string() + "'",
+                                    dir.path());
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(test::countLines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("made for a lens, not a mirror"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "wrong"));
 }

@@ -17,6 +17,7 @@ struct GaussianMixture {
     double width_mm = 0.0;   // the target rectangle [0, W] x [0, H] on the wall
     double height_mm = 0.0;
     std::vector<Gaussian> gaussians;
+    bool mirrored_for_mirror = false;  // made from the picture mirrored in x, for a mirror (target.h wallFromViewer)
 };
 
 // N(x; mean, cov), in mm^-2.

@@ -36,4 +36,15 @@ struct Target {
 // (all black, or no finite positive pixel).
 Target makeTarget(Image image, double width_mm, Eigen::Vector2d origin_mm = Eigen::Vector2d::Zero());
 
+// The wall as a person facing it sees it, and back. A lens throws its picture
+// onto a wall beyond it (z = -D): facing that wall from the lens's side one
+// looks along -z with +y up, so +x is on the right, as a Target lays a
+// picture. A mirror throws it back onto a wall at z = +D: facing that wall one
+// looks along +z, so +x is on the left. A mirror's target is therefore laid
+// mirrored in x, and its wall pictures are mirrored back before anyone sees
+// them. For a lens both are the identity; each is the other's inverse.
+Image wallFromViewer(Image picture, bool reflective);
+Image viewerFromWall(Image wall, bool reflective);
+RgbImage viewerFromWall(RgbImage wall, bool reflective);
+
 }  // namespace caustic
