@@ -11,6 +11,7 @@
 #include "caustic/core/atomic_file.h"
 #include "caustic/core/error.h"
 #include "caustic/core/pfm.h"
+#include "caustic/core/surface.h"
 #include "caustic/machine/device_link.h"
 #include "caustic/machine/grbl_device.h"
 #include "caustic/machine/journal.h"
@@ -18,6 +19,7 @@
 #include "caustic/machine/roland_device.h"
 #include "caustic/machine/streamer.h"
 #include "caustic/machine/termios_transport.h"
+#include "caustic/planner/frame.h"
 #include "caustic/planner/machine.h"
 #include "caustic/postproc/post_options.h"
 #include "caustic/postproc/program_io.h"
@@ -71,6 +73,60 @@ machine::GrblDeviceOptions grblLimits(machine::GrblDeviceOptions o, const planne
     return o;
 }
 
+// What dry-run needs of a plan to give the as-milled face in the optics frame.
+struct PlanFrame {
+    planner::PartPlacement placement;
+    planner::Stock stock;
+    Surface design;
+    std::filesystem::path design_path;
+};
+
+PlanFrame readPlanFrame(const std::filesystem::path& dir, const std::optional<std::filesystem::path>& design,
+                        const planner::Machine& m) {
+    const std::filesystem::path json_path = dir / "plan.json";
+    std::ifstream in(json_path, std::ios::binary);
+    if (!in) throw InputError(dir.string() + ": no plan.json (not a plan directory, or an incomplete plan)");
+    PlanFrame f;
+    std::string surface;
+    try {
+        const nlohmann::json j = nlohmann::json::parse(in);
+        const auto& pl = j.at("placement");
+        f.placement.machine_x0_mm = pl.at("machine_x0_mm").get<double>();
+        f.placement.machine_y0_mm = pl.at("machine_y0_mm").get<double>();
+        f.placement.floor_z_mm = pl.at("floor_z_mm").get<double>();
+        f.placement.width_mm = pl.at("width_mm").get<double>();
+        f.placement.height_mm = pl.at("height_mm").get<double>();
+        const auto& s = j.at("stock");
+        f.stock.name = s.at("name").get<std::string>();
+        const auto size = s.at("size_mm").get<std::vector<double>>();
+        const auto table = s.at("table_mm").get<std::vector<double>>();
+        if (size.size() != 3 || table.size() != 3) throw InputError(json_path.string() + ": stock size_mm and table_mm need 3 numbers");
+        f.stock.size_x_mm = size[0];
+        f.stock.size_y_mm = size[1];
+        f.stock.thickness_mm = size[2];
+        f.stock.table_x_mm = table[0];
+        f.stock.table_y_mm = table[1];
+        f.stock.table_z_mm = table[2];
+        surface = j.at("surface").get<std::string>();
+    } catch (const nlohmann::json::exception& e) {
+        throw InputError(json_path.string() + ": " + e.what());
+    }
+    planner::validate(f.stock, m, json_path.string() + " stock");
+    // The design: --design, else plan.json's surface (as given to `caustic plan`, or beside the plan).
+    if (design) {
+        f.design_path = *design;
+    } else {
+        f.design_path = surface;
+        if (!std::filesystem::exists(f.design_path) && std::filesystem::exists(dir / std::filesystem::path(surface).filename()))
+            f.design_path = dir / std::filesystem::path(surface).filename();
+        if (!std::filesystem::exists(f.design_path))
+            throw InputError(json_path.string() + ": its surface " + surface + " is not there; give --design SURFACE.pfm");
+    }
+    f.design = readSurface(f.design_path);
+    f.placement.optics_origin_mm = f.design.origin_mm;
+    return f;
+}
+
 std::string hms(double s) {
     const long t = std::lround(std::max(0.0, s));
     char b[32];
@@ -101,11 +157,13 @@ void addSendCommand(CLI::App& app, SendCommand& c, bool& selected) {
 void addDryRunCommand(CLI::App& app, DryRunCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("dry-run", "Run a program on the simulated mill: the as-milled stock and the simulated time");
     sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code)")->required();
-    sub->add_option("-o,--output", c.output, "As-milled stock (PFM, machine-frame z in mm; JSON sidecar beside it)")->required();
+    sub->add_option("-o,--output", c.output, "As-milled stock (PFM, machine-frame z in mm; JSON sidecar beside it); with --plan the as-milled Surface")->required();
     sub->add_option("--machine", c.machine, "Machine file (default: the built-in Roland EGX-600)");
     sub->add_option("--tool", c.tool, "Tool file (default: the built-in C2-171-010K, 30 degree cone: unverified)");
     sub->add_option("--stock", c.stock, "Stock file (default: the built-in 100 x 100 x 10 mm PMMA)");
-    sub->add_option("--pixel-mm", c.pixel_mm, "Heightmap pitch (mm, default 0.05)");
+    sub->add_option("--pixel-mm", c.pixel_mm, "Heightmap pitch (mm, default 0.05; with --plan the design's)");
+    sub->add_option("--plan", c.plan, "Plan directory (plan.json): write the as-milled face as an optics-frame Surface for `caustic simulate`");
+    sub->add_option("--design", c.design, "With --plan: the designed surface (default: plan.json's surface)");
     sub->callback([&selected] { selected = true; });
 }
 
@@ -219,13 +277,61 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     if (!(c.pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(c.pixel_mm));
     const planner::Machine m = loadMachine(c.machine);
     const planner::Tool tool = c.tool ? readTool(*c.tool) : planner::Tool{};
-    const planner::Stock stock = c.stock ? readStock(*c.stock, m) : planner::Stock{};
+    std::optional<PlanFrame> frame;
+    if (c.plan) frame = readPlanFrame(*c.plan, c.design, m);
+    const planner::Stock stock = c.stock ? readStock(*c.stock, m) : frame ? frame->stock : planner::Stock{};
     postproc::ReadOptions read;
     read.machine = m;
     const postproc::ParsedProgram program = loadProgram(c.program, read);
-    const int nx = static_cast<int>(std::ceil(stock.size_x_mm / c.pixel_mm - 1e-9));
-    const int ny = static_cast<int>(std::ceil(stock.size_y_mm / c.pixel_mm - 1e-9));
-    if (static_cast<double>(nx) * ny > 4e8) throw InputError("--pixel-mm " + std::to_string(c.pixel_mm) + " makes too many pixels");
+    DryRunResult d = dryRunProgram(program, m, tool, stock, c.pixel_mm, show_progress);
+    const planner::Heightmap& milled = d.milled;
+    nlohmann::json j;
+    j["program"] = c.program.string();
+    j.update(d.sidecar);
+    std::filesystem::path sidecar = c.output;
+    sidecar.replace_extension(".json");
+    if (frame) {
+        // The as-milled face back in the optics frame, on the design's grid: a Surface
+        // that `caustic simulate` reads. The dry run's own figures go beside it.
+        const Surface& design = frame->design;
+        const planner::Heightmap start(design.nx, design.ny, design.pixel_mm, frame->placement.machine_x0_mm,
+                                       frame->placement.machine_y0_mm, 0.0);
+        const Surface surface = planner::opticsSurface(machine::milledStock(start, d.moves, tool), frame->placement, design);
+        std::filesystem::path report = c.output;
+        report.replace_extension(".dry-run.json");
+        j["frame"] = "optics";
+        j["surface"] = c.output.string();
+        j["design"] = frame->design_path.string();
+        j.erase("origin_mm");
+        j["pixel_mm"] = design.pixel_mm;
+        writeSurface(c.output, surface);
+        writeFileAtomically(report, j.dump(2) + "\n");
+        spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote the as-milled "
+                     "surface {} (optics frame) and {}",
+                     program.program.commands.size(), j["moves"].get<std::size_t>(), hms(j["simulated_time_s"].get<double>()),
+                     j["removed_mm3"].get<double>(), c.output.string(), report.string());
+        return;
+    }
+    FloatMap map;
+    map.width = milled.nx;
+    map.height = milled.ny;
+    map.values.assign(milled.z_mm.begin(), milled.z_mm.end());
+    const std::string pfm = encodePfm(map);
+    writeFileAtomically(c.output, pfm);
+    writeFileAtomically(sidecar, j.dump(2) + "\n");
+    spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}",
+                 program.program.commands.size(), j["moves"].get<std::size_t>(), hms(j["simulated_time_s"].get<double>()),
+                 j["removed_mm3"].get<double>(), c.output.string(), sidecar.string());
+}
+
+DryRunResult dryRunProgram(const postproc::ParsedProgram& program, const planner::Machine& m, const planner::Tool& tool,
+                           const planner::Stock& stock, double pixel_mm, bool show_progress) {
+    if (!(pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(pixel_mm));
+    postproc::ReadOptions read;
+    read.machine = m;
+    const int nx = static_cast<int>(std::ceil(stock.size_x_mm / pixel_mm - 1e-9));
+    const int ny = static_cast<int>(std::ceil(stock.size_y_mm / pixel_mm - 1e-9));
+    if (static_cast<double>(nx) * ny > 4e8) throw InputError("--pixel-mm " + std::to_string(pixel_mm) + " makes too many pixels");
 
     const bool gcode = program.program.language == postproc::Language::Gcode;
     std::unique_ptr<machine::Device> device;
@@ -249,21 +355,15 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     const auto& executed = device->executed();
     const double machine_s = executed.empty() ? 0.0 : executed.back().end_s - executed.front().start_s;
 
-    const planner::Heightmap start(nx, ny, c.pixel_mm, 0.0, 0.0, 0.0);
-    const planner::Heightmap milled = machine::milledStock(start, device->moves(), tool);
-    FloatMap map;
-    map.width = nx;
-    map.height = ny;
-    map.values.resize(milled.z_mm.size());
+    const planner::Heightmap start(nx, ny, pixel_mm, 0.0, 0.0, 0.0);
+    DryRunResult out;
+    out.milled = machine::milledStock(start, device->moves(), tool);
+    out.moves = device->moves();
     double removed_mm3 = 0.0;
-    for (std::size_t k = 0; k < milled.z_mm.size(); ++k) {
-        map.values[k] = static_cast<float>(milled.z_mm[k]);
-        removed_mm3 += (0.0 - milled.z_mm[k]) * c.pixel_mm * c.pixel_mm;
-    }
-    nlohmann::json j;
-    j["program"] = c.program.string();
+    for (double z : out.milled.z_mm) removed_mm3 += (0.0 - z) * pixel_mm * pixel_mm;
+    nlohmann::json& j = out.sidecar;
     j["frame"] = "machine";
-    j["pixel_mm"] = c.pixel_mm;
+    j["pixel_mm"] = pixel_mm;
     j["origin_mm"] = {0.0, 0.0};
     j["stock"] = {{"name", stock.name}, {"size_mm", {stock.size_x_mm, stock.size_y_mm}}, {"top_z_mm", 0.0}};
     j["tool"] = tool.name;
@@ -275,14 +375,7 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     j["removed_mm3"] = removed_mm3;
     j["overflow_bytes"] = device->overflowBytes();
     j["peak_buffer_bytes"] = device->peakBufferBytes();
-    std::filesystem::path sidecar = c.output;
-    sidecar.replace_extension(".json");
-    const std::string pfm = encodePfm(map);
-    writeFileAtomically(c.output, pfm);
-    writeFileAtomically(sidecar, j.dump(2) + "\n");
-    spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}",
-                 program.program.commands.size(), device->moves().size(), hms(r.elapsed_s), removed_mm3,
-                 c.output.string(), sidecar.string());
+    return out;
 }
 
 void runDeviceSim(const DeviceSimCommand& c) {

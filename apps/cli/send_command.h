@@ -10,6 +10,14 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
+#include "caustic/planner/cutter.h"
+#include "caustic/planner/heightmap.h"
+#include "caustic/planner/machine.h"
+#include "caustic/planner/stock.h"
+#include "caustic/postproc/program_reader.h"
+
 namespace caustic::cli {
 
 struct SendCommand {
@@ -34,6 +42,8 @@ struct DryRunCommand {
     std::optional<std::filesystem::path> tool;     // default: the built-in C2-171-010K
     std::optional<std::filesystem::path> stock;    // default: the built-in 100 x 100 x 10 PMMA
     double pixel_mm = 0.05;
+    std::optional<std::filesystem::path> plan;     // PLANDIR: write the as-milled face as an optics-frame Surface
+    std::optional<std::filesystem::path> design;   // with plan: the designed surface (default: plan.json's)
 };
 
 struct DeviceSimCommand {
@@ -62,5 +72,16 @@ void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& command, bool& selecte
 void runSend(const SendCommand& command, bool show_progress, const std::string& command_line);
 void runDryRun(const DryRunCommand& command, bool show_progress);
 void runDeviceSim(const DeviceSimCommand& command);
+
+// runDryRun's work: the program streamed to the simulated mill over the
+// machine's link, and the stock (machine frame, top face z = 0, `pixel_mm`
+// pitch from the stock's lower-left corner) after what it executed.
+struct DryRunResult {
+    planner::Heightmap milled;
+    nlohmann::json sidecar;  // milled.json without "program"
+    std::vector<postproc::CanonicalMove> moves;  // what the simulated mill executed
+};
+DryRunResult dryRunProgram(const postproc::ParsedProgram& program, const planner::Machine& machine,
+                           const planner::Tool& tool, const planner::Stock& stock, double pixel_mm, bool show_progress);
 
 }  // namespace caustic::cli

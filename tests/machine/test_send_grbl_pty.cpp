@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
+#include "caustic/core/surface.h"
 #include "caustic/machine/journal.h"
 #include "caustic/machine/streamer.h"
 #include "caustic/machine/termios_transport.h"
@@ -246,6 +248,52 @@ TEST(SendGrblPty, StatusIsAnsweredWhileTheBufferIsFull) {
     link->write("\x18", Millis(1000));
     link->close();
     stopSim(sim);
+}
+
+// The commands on a planned lens posted as G-code: send --simulate, and dry-run
+// --plan giving an optics-frame Surface that `caustic simulate` reads.
+TEST(CliGrbl, SendSimulateAndDryRunOfAPlannedLensAsASurface) {
+    test::TempDir dir;
+    Surface lens = makeSlab(40, 40, 0.1, 2.0);
+    for (int j = 0; j < lens.ny; ++j)
+        for (int i = 0; i < lens.nx; ++i) {
+            const Eigen::Vector2d c = lens.sampleMm(i, j) - Eigen::Vector2d(2.0, 2.0);
+            lens.at(i, j) = static_cast<float>(2.0 + 0.6 * std::max(0.0, 1.0 - c.squaredNorm() / 4.0));
+        }
+    lens.base_thickness_mm = 2.0;
+    writeSurface(dir / "lens.pfm", lens);
+    auto run = [&](const std::string& args) { return test::runCaustic("-q " + args, dir.path()); };
+    auto r = run("plan '" + (dir / "lens.pfm").string() + "' -o '" + (dir / "plan").string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string job = (dir / "job.nc").string();
+    r = run("post '" + (dir / "plan").string() + "' -o '" + job + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = run("send '" + job + "' --simulate --grbl-mode send-response --journal '" + (dir / "j").string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(readJournal(dir / "j").finished);
+    const std::string milled = (dir / "milled.pfm").string();
+    r = run("dry-run '" + job + "' -o '" + milled + "' --plan '" + (dir / "plan").string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Surface m = readSurface(milled);
+    ASSERT_EQ(m.nx, lens.nx);
+    ASSERT_EQ(m.ny, lens.ny);
+    EXPECT_EQ(m.ior, lens.ior);
+    double lo = 1e9, hi = -1e9;
+    for (std::size_t k = 0; k < m.thickness_mm.size(); ++k) {
+        lo = std::min(lo, static_cast<double>(m.thickness_mm[k] - lens.thickness_mm[k]));
+        hi = std::max(hi, static_cast<double>(m.thickness_mm[k] - lens.thickness_mm[k]));
+    }
+    EXPECT_GE(lo, -1e-5);  // never below the design (no gouge, frames agree: a mirror would miss by far more)
+    EXPECT_LE(hi, 0.05);   // within the cusps of a 0.1 mm stepover
+    const nlohmann::json report = nlohmann::json::parse(test::readBytes(dir / "milled.dry-run.json"));
+    EXPECT_EQ(report["language"], "gcode");
+    EXPECT_EQ(report["overflow_bytes"].get<std::size_t>(), 0u);
+    EXPECT_LE(report["peak_buffer_bytes"].get<std::size_t>(), 128u);
+    r = run("simulate '" + milled + "' -o '" + (dir / "caustic.png").string() + "' --photons 20000");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    r = run("send '" + job + "' --simulate --grbl-mode fast");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--grbl-mode must be char-count or send-response"), std::string::npos) << r.err;
 }
 
 }  // namespace
