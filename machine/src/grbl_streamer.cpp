@@ -474,8 +474,9 @@ class GrblStreamer {
             }
             const bool more = !paused && maySend();
             long wait_ms = 0;
-            if (!wrote && !more)
-                wait_ms = std::clamp<long>(std::lround(1000.0 * (o_.poll_interval_s - (now() - last_poll))), 1, 20);
+            if (!wrote && !more)  // nothing to send: sleep in the read until a reply or the next poll is due
+                wait_ms = status_outstanding_ ? 20
+                                              : std::clamp<long>(std::lround(1000.0 * (o_.poll_interval_s - (now() - last_poll))), 1, 20);
             readSome(Millis(wait_ms));
             if (!fault_.empty()) stop(fault_, stop_needed_);
             if (next_ == items_.size() && acked_ == items_.size() && idle_after_last_ack_) {
