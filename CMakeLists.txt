@@ -35,7 +35,7 @@ find_package(OpenMesh REQUIRED CONFIG)
 
 add_subdirectory(core)
 # The modules below core, in DESIGN.md's order; each uses only those above it.
-foreach(module planner postproc machine)
+foreach(module planner postproc machine report)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
