@@ -19,6 +19,7 @@
 #include "cli/send_command.h"
 #include "caustic/machine/streamer.h"
 #include "cli/post_command.h"
+#include "cli/run_command.h"
 #include "cli/simulate_command.h"
 
 namespace caustic::cli {
@@ -85,6 +86,9 @@ int run(int argc, char** argv) {
     MeshCommand mesh;
     bool mesh_selected = false;
     addMeshCommand(app, mesh, mesh_selected);
+    RunCommand run_all;
+    bool run_selected = false;
+    addRunCommand(app, run_all, run_selected);
 
     try {
         app.parse(argc, argv);
@@ -114,6 +118,7 @@ int run(int argc, char** argv) {
         if (dry_run_selected) runDryRun(dry_run, !quiet);
         if (device_sim_selected) runDeviceSim(device_sim);
         if (mesh_selected) runMesh(mesh);
+        if (run_selected) runRun(run_all, !quiet);
         return 0;
     } catch (const InputError& e) {
         std::fprintf(stderr, "caustic: error: %s\n", oneLine(e.what()).c_str());

@@ -60,7 +60,9 @@ DesignJob designJob(const DesignCommand& c) {
     return job;
 }
 
-void runDesign(const DesignCommand& c, bool show_progress) {
+void runDesign(const DesignCommand& c, bool show_progress) { designLens(c, show_progress); }
+
+DesignResult designLens(const DesignCommand& c, bool show_progress) {
     const DesignJob job = designJob(c);
     if (std::filesystem::exists(c.output_dir) && !std::filesystem::is_directory(c.output_dir))
         throw InputError(c.output_dir.string() + ": exists and is not a directory");
@@ -203,6 +205,7 @@ void runDesign(const DesignCommand& c, bool show_progress) {
     spdlog::info("mesh: {} triangles on a {} mm grid, at most {:.4f} mm from the surface", mesh.triangles,
                  job.mesh_grid_mm, mesh.max_deviation_mm);
     spdlog::info("wrote {}", out.string());
+    return DesignResult{job, target, std::move(d), a, t, trace, render, metrics};
 }
 
 }  // namespace caustic::cli

@@ -8,7 +8,12 @@
 #include <optional>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
+#include "caustic/core/decompose.h"
+#include "caustic/core/lens_assembly.h"
+#include "caustic/core/photon_tracer.h"
+#include "caustic/core/target.h"
 #include "cli/job_config.h"
 
 namespace caustic::cli {
@@ -28,5 +33,20 @@ DesignJob designJob(const DesignCommand& command);
 
 // Runs it; `show_progress` draws a bar on a terminal.
 void runDesign(const DesignCommand& command, bool show_progress);
+
+// What a design computed, beside the files it wrote (for `caustic run`).
+struct DesignResult {
+    DesignJob job;
+    Target target;               // the picture on the wall
+    Decomposition decomposition; // the mixture and its EM log (em: per iteration)
+    Assembly assembly;           // the surface, the annealing's energy per sweep
+    TraceOptions trace_options;  // how the caustic was traced (the target's wall grid)
+    TraceResult trace;           // the simulated caustic of the ideal surface
+    Image render;                // the mixture's light on the target's grid
+    nlohmann::json metrics;      // metrics.json
+};
+
+// runDesign's work: everything computed, then written into command.output_dir.
+DesignResult designLens(const DesignCommand& command, bool show_progress);
 
 }  // namespace caustic::cli

@@ -37,12 +37,21 @@ void validate(const DesignJob& job, const std::string& where) {
     if (!(job.mesh_grid_mm > 0.0) || !std::isfinite(job.mesh_grid_mm)) fail("mesh.grid_mm must be > 0");
     if (job.mesh_format != "stl" && job.mesh_format != "obj" && job.mesh_format != "ply")
         fail("mesh.format must be stl, obj or ply, got \"" + job.mesh_format + "\"");
+    const MillJob& m = job.mill;
+    if (m.axis != "x" && m.axis != "y") fail("mill.axis must be \"x\" or \"y\", got \"" + m.axis + "\"");
+    if (!(m.margin_mm >= 0.0) || !std::isfinite(m.margin_mm)) fail("mill.margin_mm must be >= 0");
+    if (!(m.tolerance_mm >= 0.0) || !std::isfinite(m.tolerance_mm)) fail("mill.tolerance_mm must be >= 0");
+    for (auto [key, v] : {std::pair{"mill.draft_stepover_mm", m.draft_stepover_mm}, {"mill.fine_stepover_mm", m.fine_stepover_mm}})
+        if (v && (!(*v > 0.0) || !std::isfinite(*v))) fail(std::string(key) + " must be > 0, got " + std::to_string(*v));
+    if (!(m.dry_run_pixel_mm > 0.0) || !std::isfinite(m.dry_run_pixel_mm))
+        fail("dry_run.pixel_mm must be > 0, got " + std::to_string(m.dry_run_pixel_mm));
 }
 
 void readJobFile(const std::filesystem::path& path, DesignJob& job) {
     const std::string file = path.string();
     const toml::table root = parseTomlFile(path);
-    checkTables(root, file, {"job", "target", "decompose", "lens", "light", "assembly", "anneal", "simulate", "mesh"});
+    checkTables(root, file, {"job", "target", "decompose", "lens", "light", "assembly", "anneal", "simulate", "mesh",
+                             "mill", "dry_run"});
     DecomposeOptions& o = job.decompose;
     if (const toml::table* t = root["job"].as_table()) {
         TableReader r(t, file, "job");
@@ -155,6 +164,33 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         TableReader r(t, file, "mesh");
         r.read("grid_mm", job.mesh_grid_mm);
         r.read("format", job.mesh_format);
+        r.rejectUnknown();
+    }
+    auto relative = [&](const std::string& name) {
+        const std::filesystem::path p = name;
+        return p.is_absolute() ? p : path.parent_path() / p;
+    };
+    if (const toml::table* t = root["mill"].as_table()) {
+        TableReader r(t, file, "mill");
+        MillJob& m = job.mill;
+        for (auto [key, target] : {std::pair{"machine", &m.machine}, {"tool", &m.tool}, {"stock", &m.stock}}) {
+            std::string name;
+            r.read(key, name);
+            if (!name.empty()) *target = relative(name);
+        }
+        r.read("axis", m.axis);
+        r.read("one_way", m.one_way);
+        r.read("tolerance_mm", m.tolerance_mm);
+        r.read("margin_mm", m.margin_mm);
+        for (auto [key, target] : {std::pair{"draft_stepover_mm", &m.draft_stepover_mm}, {"fine_stepover_mm", &m.fine_stepover_mm}}) {
+            double v = 0.0;
+            if (r.read(key, v)) *target = v;
+        }
+        r.rejectUnknown();
+    }
+    if (const toml::table* t = root["dry_run"].as_table()) {
+        TableReader r(t, file, "dry_run");
+        r.read("pixel_mm", job.mill.dry_run_pixel_mm);
         r.rejectUnknown();
     }
     validate(job, file);

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "caustic/core/decompose.h"
@@ -11,6 +12,24 @@
 #include "caustic/core/photon_tracer.h"
 
 namespace caustic::cli {
+
+// The [mill] and [dry_run] tables: what `caustic run` mills the lens with, and
+// how finely its dry run on the simulated mill is sampled. Paths are taken from
+// the job file's directory; empty: the built-in defaults (planner/machine.h,
+// cutter.h, stock.h, which equal configs/machines/egx-600.toml,
+// configs/tools/c2-171-010k.toml and configs/stock/pmma-100x100x10.toml).
+struct MillJob {
+    std::filesystem::path machine;        // [mill] machine: a machine file
+    std::filesystem::path tool;           // [mill] tool: a tool file
+    std::filesystem::path stock;          // [mill] stock: a stock file
+    std::string axis = "x";               // [mill] axis: raster lines along "x" or "y"
+    bool one_way = false;                 // [mill] one_way: every line cut in the same direction
+    double tolerance_mm = 0.005;          // [mill] tolerance_mm: one-sided simplification (mm)
+    double margin_mm = 1.0;               // [mill] margin_mm: moat cleared around the part (mm)
+    std::optional<double> draft_stepover_mm;  // [mill] draft_stepover_mm: overrides the tool file's (mm)
+    std::optional<double> fine_stepover_mm;   // [mill] fine_stepover_mm: overrides the tool file's (mm)
+    double dry_run_pixel_mm = 0.05;       // [dry_run] pixel_mm: the as-milled heightmap's pitch (mm)
+};
 
 // Everything a job file can set for `caustic design` (and `run`).
 struct DesignJob {
@@ -23,6 +42,7 @@ struct DesignJob {
     SurfaceNormals simulate_normals = SurfaceNormals::smooth;
     double mesh_grid_mm = 0.1;           // [mesh] grid_mm: the mesh's sample pitch
     std::string mesh_format = "stl";     // [mesh] format: stl, obj or ply
+    MillJob mill;                        // [mill], [dry_run]: used by `caustic run` only
 };
 
 // Reads every table of a job file over `job` (keys present replace the values

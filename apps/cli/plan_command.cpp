@@ -114,9 +114,14 @@ void runPlan(const PlanCommand& c, bool show_progress) {
     ProgressBar bar(show_progress);
     const planner::Plan plan = planner::planSurface(surface, machine, tool, stock, o, c.surface.string(), bar.callback());
     bar.finish();
+    writePlanDirectory(c.output, plan, machine, tool, stock, o, c.surface.string(), surface.pixel_mm);
+}
 
+void writePlanDirectory(const std::filesystem::path& output, const planner::Plan& plan, const planner::Machine& machine,
+                        const planner::Tool& tool, const planner::Stock& stock, const planner::PlanOptions& o,
+                        const std::string& surface_name, double surface_pixel_mm) {
     // The files.
-    std::filesystem::create_directories(c.output);
+    std::filesystem::create_directories(output);
     // The previews span the part's own relief.
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (double z : plan.part.z_mm) lo = std::min(lo, z), hi = std::max(hi, z);
@@ -127,10 +132,10 @@ void runPlan(const PlanCommand& c, bool show_progress) {
         const planner::ToolpathPass& pass = plan.toolpath.passes[k];
         planner::Toolpath one = plan.toolpath;
         one.passes = {pass};
-        planner::writeToolpath(c.output / (pass.name + ".ctp"), one);
+        planner::writeToolpath(output / (pass.name + ".ctp"), one);
         const planner::Heightmap shown =
             o.simulate ? plan.milled[k] : planner::tipHeights(plan.part, pass, at);
-        writePngGrey8(c.output / (pass.name + ".png"), preview(shown, lo, hi));
+        writePngGrey8(output / (pass.name + ".png"), preview(shown, lo, hi));
         nlohmann::json j = passJson(pass, plan.estimate.passes[k], machine);
         if (o.simulate) {
             const planner::MilledFigures& f = plan.figures[k];
@@ -146,7 +151,7 @@ void runPlan(const PlanCommand& c, bool show_progress) {
         at = planner::passEnd(pass, at);
     }
     nlohmann::json out;
-    out["surface"] = c.surface.string();
+    out["surface"] = surface_name;
     out["machine"] = machine.name;
     out["tool"] = {{"name", tool.name},
                    {"shape", tool.shape == planner::CutterShape::Cone ? "cone" : tool.shape == planner::CutterShape::FlatEnd ? "flat" : "ball"},
@@ -163,8 +168,8 @@ void runPlan(const PlanCommand& c, bool show_progress) {
                         {"height_mm", plan.placement.height_mm},
                         {"frame", "machine: work origin at the stock's lower-left corner on its top face; "
                                   "machineFromOptics = half-turn about X (y mirrored)"}};
-    out["settings"] = {{"axis", c.axis}, {"zigzag", o.zigzag}, {"tolerance_mm", o.tolerance_mm}, {"margin_mm", o.margin_mm},
-                       {"pixel_mm", surface.pixel_mm}};
+    out["settings"] = {{"axis", std::string(1, o.axis)}, {"zigzag", o.zigzag}, {"tolerance_mm", o.tolerance_mm}, {"margin_mm", o.margin_mm},
+                       {"pixel_mm", surface_pixel_mm}};
     out["toolpaths"] = nlohmann::json::array();
     for (const auto& p : plan.toolpath.passes) out["toolpaths"].push_back(p.name + ".ctp");
     out["passes"] = passes;
@@ -183,7 +188,7 @@ void runPlan(const PlanCommand& c, bool show_progress) {
                        {"fine", plan.timings.fine_s},
                        {"estimate", plan.timings.estimate_s},
                        {"simulate", plan.timings.simulate_s}};
-    writeFileAtomically(c.output / "plan.json", out.dump(2) + "\n");
+    writeFileAtomically(output / "plan.json", out.dump(2) + "\n");
     for (std::size_t k = 0; k < plan.toolpath.passes.size(); ++k) {
         const planner::PassEstimate& e = plan.estimate.passes[k];
         spdlog::info("{}: {} moves, {:.1f} m cut, {:.2f} h, needs {:.0f} B/s (peak {:.0f}) of {:.0f}{}", e.name, e.moves,
@@ -193,7 +198,7 @@ void runPlan(const PlanCommand& c, bool show_progress) {
                                               plan.figures[k].max_residual_mm)
                                 : std::string());
     }
-    spdlog::info("wrote {}", c.output.string());
+    spdlog::info("wrote {}", output.string());
 }
 
 planner::Toolpath readPlanToolpath(const std::filesystem::path& dir) {

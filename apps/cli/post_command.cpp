@@ -126,6 +126,11 @@ void runPost(const PostCommand& c) {
     if (!plan.toolpath.machine.empty() && plan.toolpath.machine != machine.name)
         spdlog::warn("the toolpaths were planned for '{}', posting for '{}'", plan.toolpath.machine, machine.name);
 
+    writePostedProgram(c.output, postToolpath(plan.toolpath, machine, stock, lang, c));
+}
+
+PostedProgram postToolpath(const planner::Toolpath& toolpath, const planner::Machine& machine,
+                           const planner::Stock& stock, postproc::Language lang, const PostCommand& c) {
     postproc::PostOptions o;
     o.machine = machine;
     o.envelope_mm = postproc::envelopeInWorkFrame(machine, stock);
@@ -134,7 +139,7 @@ void runPost(const PostCommand& c) {
     o.spindle_spinup_s = c.spinup_s;
     o.newline_after_command = !c.compact;
     postproc::Program program =
-        lang == postproc::Language::Rml1 ? postproc::writeRml1(plan.toolpath, o) : postproc::writeGcode(plan.toolpath, o);
+        lang == postproc::Language::Rml1 ? postproc::writeRml1(toolpath, o) : postproc::writeGcode(toolpath, o);
 
     // Read the program back as a machine would, and time it.
     postproc::ReadOptions ro;
@@ -146,12 +151,17 @@ void runPost(const PostCommand& c) {
     const postproc::ProgramEstimate e = postproc::estimateProgram(parsed, machine);
     program.estimated_s = e.time_s;
     for (std::size_t k = 0; k < program.passes.size(); ++k) program.passes[k].estimated_s = e.passes[k].time_s;
+    return PostedProgram{std::move(program), std::move(parsed), e};
+}
 
-    postproc::writeProgramFiles(c.output, program);
+void writePostedProgram(const std::filesystem::path& path, const PostedProgram& posted) {
+    const postproc::Program& program = posted.program;
+    const postproc::ProgramEstimate& e = posted.estimate;
+    postproc::writeProgramFiles(path, program);
     const auto& q = program.quantisation;
     spdlog::info("wrote {}: {} bytes, {} commands; {} points rounded (XY within {:.4f} mm, heights raised by at most "
                  "{:.4f} mm, {:.4f} on average), {} merged",
-                 c.output.string(), program.text.size(), program.commands.size(), q.points, q.max_xy_error_mm,
+                 path.string(), program.text.size(), program.commands.size(), q.points, q.max_xy_error_mm,
                  q.max_z_raise_mm, q.mean_z_raise_mm, q.merged_points);
     for (std::size_t k = 0; k < program.passes.size(); ++k) {
         const auto& p = e.passes[k];

@@ -11,6 +11,13 @@
 #include <optional>
 #include <string>
 
+#include "caustic/planner/machine.h"
+#include "caustic/planner/stock.h"
+#include "caustic/planner/toolpath.h"
+#include "caustic/postproc/program.h"
+#include "caustic/postproc/program_estimate.h"
+#include "caustic/postproc/program_reader.h"
+
 namespace caustic::cli {
 
 struct PostCommand {
@@ -27,5 +34,18 @@ struct PostCommand {
 
 void addPostCommand(CLI::App& app, PostCommand& command, bool& selected);
 void runPost(const PostCommand& command);
+
+// runPost's work: the program of a toolpath (the settings from `command`: merge
+// tolerance, slope bound, spin-up, compact), read back as the machine would
+// read it and timed pass by pass.
+struct PostedProgram {
+    postproc::Program program;        // with its passes' estimates filled in
+    postproc::ParsedProgram parsed;   // the program as read back
+    postproc::ProgramEstimate estimate;
+};
+PostedProgram postToolpath(const planner::Toolpath& toolpath, const planner::Machine& machine,
+                           const planner::Stock& stock, postproc::Language language, const PostCommand& command);
+// Writes the program and its sidecar and logs what they hold.
+void writePostedProgram(const std::filesystem::path& path, const PostedProgram& posted);
 
 }  // namespace caustic::cli

@@ -1,0 +1,183 @@
+// `caustic run`: the whole flow on the small job (design, plan, post, estimate,
+// dry-run, as milled, focus strip, report), and bad input (one line on stderr,
+// exit 2, nothing written).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+
+#include "caustic/core/error.h"
+#include "caustic/core/surface.h"
+#include "cli/run_command.h"
+#include "test_support.h"
+
+namespace caustic {
+namespace {
+
+using test::readBytes;
+using test::runCaustic;
+using test::TempDir;
+using test::writeBytes;
+
+const std::string kSource = CAUSTIC_SOURCE_DIR;
+
+std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+double correlation(const std::vector<double>& a, const std::vector<double>& b) {
+    double ma = 0, mb = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) ma += a[k] / a.size(), mb += b[k] / b.size();
+    double ab = 0, aa = 0, bb = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        ab += (a[k] - ma) * (b[k] - mb);
+        aa += (a[k] - ma) * (a[k] - ma);
+        bb += (b[k] - mb) * (b[k] - mb);
+    }
+    return ab / std::sqrt(aa * bb);
+}
+
+TEST(CliRun, StandardStockThicknesses) {
+    EXPECT_EQ(cli::standardStockThicknessMm(3.0), 10.0);
+    EXPECT_EQ(cli::standardStockThicknessMm(10.0), 10.0);
+    EXPECT_EQ(cli::standardStockThicknessMm(10.01), 12.0);
+    EXPECT_EQ(cli::standardStockThicknessMm(17.64), 20.0);
+    EXPECT_THROW(cli::standardStockThicknessMm(41.0), InputError);
+}
+
+TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
+    TempDir dir;
+    const auto out = dir / "out";
+    // An earlier run's directory is replaced whole.
+    std::filesystem::create_directories(out);
+    writeBytes(out / "run.json", "{}\n");
+    writeBytes(out / "stale.txt", "from before\n");
+    const auto r = runCaustic("run " + q(kSource + "/examples/letter-f.png") + " -o " + q(out) + " --job " +
+                                  q(kSource + "/configs/jobs/small.toml") + " -q",
+                              dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.err, "");  // --quiet: nothing but errors
+    EXPECT_EQ(dir.files(), (std::vector<std::string>{"out"}));  // no staging directory left behind
+    EXPECT_FALSE(std::filesystem::exists(out / "stale.txt"));
+    for (const char* f : {"index.html", "run.json", "job.rml", "job.rml.json", "job.nc", "job.nc.json",
+                          "estimate-rml.json", "estimate-gcode.json", "milled.pfm", "milled.json", "milled-surface.pfm",
+                          "milled-surface.json", "design/surface.pfm", "design/metrics.json", "design/anneal.json",
+                          "design/mixture.json", "design/caustic.png", "plan/plan.json", "plan/fine.ctp",
+                          "plan/draft.png", "report/em.svg", "report/anneal.svg", "report/heightmap-scale.svg",
+                          "report/relief.png", "report/heightmap.png", "report/milled-caustic.png"})
+        EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+    for (const char* f : {"0.8", "0.9", "1.0", "1.1", "1.2"})
+        EXPECT_TRUE(std::filesystem::exists(out / ("report/focus-" + std::string(f) + ".png"))) << f;
+
+    // Every picture the page shows is there, by a relative path, and nothing comes from elsewhere.
+    const std::string html = readBytes(out / "index.html");
+    const std::regex src("src=\"([^\"]+)\"");
+    int pictures = 0;
+    for (auto it = std::sregex_iterator(html.begin(), html.end(), src); it != std::sregex_iterator(); ++it) {
+        const std::string s = (*it)[1];
+        EXPECT_EQ(s.find(':'), std::string::npos) << s;
+        EXPECT_NE(s.front(), '/') << s;
+        EXPECT_TRUE(std::filesystem::exists(out / s)) << s;
+        ++pictures;
+    }
+    EXPECT_GE(pictures, 18);
+    for (const char* needle : {"log-likelihood per iteration", "energy per sweep", "Figure 13", "link-rate check", "Checks",
+                               "inside the envelope", "deep enough to mill", "lens fits the stock"})
+        EXPECT_NE(html.find(needle), std::string::npos) << needle;
+
+    std::ifstream in(out / "run.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    ASSERT_EQ(j["focus"].size(), 5u);
+    EXPECT_DOUBLE_EQ(j["focus"][2]["distance_mm"].get<double>(), 250.0);
+    // In focus the caustic is closest to the target.
+    for (int k : {0, 4}) EXPECT_LT(j["focus"][k]["ssim"].get<double>(), j["focus"][2]["ssim"].get<double>());
+    std::vector<std::string> steps;
+    for (const auto& s : j["steps"]) steps.push_back(s["step"]);
+    EXPECT_EQ(steps, (std::vector<std::string>{"design", "plan", "post", "estimate", "dry-run", "simulate as milled",
+                                               "focus strip", "report"}));
+    EXPECT_GT(j["estimate_s"]["rml"].get<double>(), 0.0);
+    EXPECT_GT(j["estimate_s"]["dry_run_simulated"].get<double>(), 0.0);
+    std::ifstream er(out / "estimate-rml.json");
+    const nlohmann::json e = nlohmann::json::parse(er);
+    ASSERT_EQ(e["passes"].size(), 3u);  // draft, fine, and the moves outside the passes
+    EXPECT_EQ(e["passes"][0]["name"], "draft");
+    EXPECT_EQ(e["passes"][1]["name"], "fine");
+
+    // The as-milled surface, back in the optics frame: the designed lens, not its mirror
+    // image, and never thinner than the design (no gouge) by more than a machine step.
+    const Surface design = readSurface(out / "design/surface.pfm");
+    const Surface milled = readSurface(out / "milled-surface.pfm");
+    EXPECT_NEAR(milled.widthMm(), design.widthMm(), 1e-9);
+    EXPECT_NEAR(milled.pixel_mm, 0.05, 1e-12);
+    std::vector<double> m, same, flipped;
+    int thinner = 0;
+    double mean_residual = 0.0;
+    for (int jj = 0; jj < milled.ny; ++jj)
+        for (int i = 0; i < milled.nx; ++i) {
+            const Eigen::Vector2d p = milled.sampleMm(i, jj);
+            const double t = sampleSurface(design, p.x(), p.y()).t_mm;
+            const Eigen::Vector2d mirror(p.x(), design.origin_mm.y() + design.heightMm() - (p.y() - design.origin_mm.y()));
+            m.push_back(milled.at(i, jj));
+            same.push_back(t);
+            flipped.push_back(sampleSurface(design, mirror.x(), mirror.y()).t_mm);
+            thinner += milled.at(i, jj) < t - 0.011;
+            mean_residual += (milled.at(i, jj) - t) / (static_cast<double>(milled.nx) * milled.ny);
+        }
+    const double c_same = correlation(m, same), c_flipped = correlation(m, flipped);
+    std::printf("as milled: correlation %.3f with the design, %.3f with its mirror image; %d of %zu samples thinner; "
+                "mean residual %.4f mm\n",
+                c_same, c_flipped, thinner, m.size(), mean_residual);
+    EXPECT_GT(c_same, 0.9);
+    EXPECT_GT(c_same, c_flipped + 0.2);
+    // Thinner only where the dry run's 0.05 mm grid meets the steps at the patch borders: the
+    // removal puts the 0.04 mm raster's tip samples on the nearest node (up to 0.025 mm off).
+    EXPECT_LT(thinner, static_cast<int>(m.size() / 100));
+    EXPECT_GE(mean_residual, 0.0);
+    EXPECT_LT(mean_residual, 0.05);
+}
+
+TEST(CliRun, BadInputIsOneLineExitTwoNothingWritten) {
+    TempDir dir;
+    const std::string image = q(kSource + "/examples/letter-f.png");
+    const std::string small = kSource + "/configs/jobs/small.toml";
+    // Each of these fails before any work: a job of that table alone is enough.
+    auto job = [&](const std::string& name, const std::string& text) {
+        writeBytes(dir / name, text);
+        return q(dir / name);
+    };
+    writeBytes(dir / "file.txt", "not a directory\n");
+    std::filesystem::create_directories(dir / "busy");
+    writeBytes(dir / "busy" / "keep.txt", "someone's\n");
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {q(dir / "missing.png") + " --job " + q(small), "missing.png"},
+        {image + " --job " + job("typo.toml", "[mil]\nx = 1\n"), "unknown table [mil]"},
+        {image + " --job " + job("key.toml", "[dry_run]\npixels = 1\n"), "unknown key dry_run.pixels"},
+        {image + " --job " + job("axis.toml", "[mill]\naxis = \"z\"\n"), "mill.axis"},
+        {image + " --job " + job("step.toml", "[mill]\nfine_stepover_mm = -1\n"), "mill.fine_stepover_mm"},
+        {image + " --job " + job("pixel.toml", "[dry_run]\npixel_mm = 0.015\n"), "dry_run.pixel_mm"},
+        {image + " --job " + job("stock.toml", "[mill]\nstock = \"nowhere.toml\"\n"), "nowhere.toml"},
+    };
+    for (const auto& [args, expected] : cases) {
+        const auto r = runCaustic("run " + args + " -o " + q(dir / "out"), dir.path());
+        EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+        EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+        EXPECT_EQ(r.err.rfind("caustic: error: ", 0), 0u) << r.err;
+        EXPECT_NE(r.err.find(expected), std::string::npos) << args << "\n" << r.err;
+        EXPECT_FALSE(std::filesystem::exists(dir / "out")) << args;
+    }
+    for (const auto& [out, expected] : std::vector<std::pair<std::string, std::string>>{
+             {"file.txt", "not a directory"}, {"busy", "not an earlier run"}}) {
+        const auto r = runCaustic("run " + image + " --job " + q(small) + " -o " + q(dir / out), dir.path());
+        EXPECT_EQ(r.exit_code, 2) << r.err;
+        EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    }
+    EXPECT_EQ(readBytes(dir / "busy" / "keep.txt"), "someone's\n");
+    // Nothing else appeared: no output, no staging directory.
+    std::vector<std::string> files = dir.files();
+    files.erase(std::remove_if(files.begin(), files.end(), [](const std::string& f) { return f.ends_with(".toml"); }),
+                files.end());
+    EXPECT_EQ(files, (std::vector<std::string>{"busy", "file.txt"}));
+}
+
+}  // namespace
+}  // namespace caustic
