@@ -1,16 +1,18 @@
 # The two commands of the README, and their parts.
-#   make demo   install what is missing, build (Release), design the lens of the sample image into out/camera,
-#               then design one micropatch and trace its caustic
+#   make demo   install what is missing, build (Release), then `caustic run` the sample image at the paper's
+#               setup into out/camera-run (open out/camera-run/index.html); `make demo-run` is the run alone (no build),
+#               with DEMO_IMAGE, DEMO_JOB, DEMO_OUT and CAUSTIC to point it elsewhere
 #   make test   install what is missing, build (Release), run every test
 # Both need root for apt on a fresh Debian 12 machine; nothing else is downloaded.
 
 # Build and test dependencies, all from Debian 12's archive. linuxcnc-uspace brings
 # rs274, LinuxCNC's standalone G-code interpreter: a test reads our G-code with it.
+# chromium: a test renders `caustic run`'s report headless (every picture loads, no console errors).
 PACKAGES := cmake make g++ pkg-config \
 	libeigen3-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev libtomlplusplus-dev \
 	libstb-dev libpng-dev zlib1g-dev libfftw3-dev libgtest-dev libgmock-dev \
 	libopenmesh-dev libserialport-dev \
-	linuxcnc-uspace
+	linuxcnc-uspace chromium
 # Only for `make bench`'s index comparison (bench/bench_em_index.cpp).
 BENCH_PACKAGES := libcgal-dev
 # Only for `make fuzz` (libFuzzer needs clang and its runtime, libclang_rt.fuzzer, from libclang-rt-14-dev).
@@ -22,8 +24,11 @@ JOBS ?= 2
 BUILD := build/release
 ASAN_BUILD := build/asan
 CAUSTIC := $(BUILD)/apps/caustic
+DEMO_IMAGE := examples/camera.png
+DEMO_JOB := configs/jobs/paper.toml
+DEMO_OUT := out/camera-run
 
-.PHONY: demo test test-sanitize deps fixture-deps bench-deps fuzz-deps build bench fuzz fixtures clean
+.PHONY: demo demo-run test test-sanitize deps fixture-deps bench-deps fuzz-deps build bench fuzz fixtures clean
 
 define install_missing
 	@missing=""; for p in $(1); do \
@@ -55,10 +60,11 @@ build: deps
 	cmake --build $(BUILD) -j$(JOBS)
 
 demo: build
-	$(CAUSTIC) design examples/camera.png -o out/camera --job configs/jobs/paper.toml
-	$(CAUSTIC) patch --mean-mm 5,-3 --cov-mm2 1.44,0.3,0.36 -o out/patch.pfm
-	$(CAUSTIC) simulate out/patch.pfm -o out/patch-caustic.png --wall-mm 0,-7,10,1 --pixel-mm 0.025 \
-	  --photons 4000000 --metrics out/patch-caustic.json
+	$(MAKE) --no-print-directory demo-run
+
+# The demo's run alone: no build (a test runs it on the small job with its own binary).
+demo-run:
+	$(CAUSTIC) run $(DEMO_IMAGE) -o $(DEMO_OUT) --job $(DEMO_JOB)
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
