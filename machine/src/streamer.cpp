@@ -223,8 +223,11 @@ class RolandStreamer {
                                                             " bytes free of " + std::to_string(buffer_size_));
         const std::size_t consumed = sent_at - std::min<std::size_t>(sent_at, static_cast<std::size_t>(buffer_size_ - free));
         // Items started: those that end within the consumed bytes.
-        std::size_t started = 0;
-        while (started < items_.size() && items_[started].end <= consumed) ++started;
+        // (The ends grow along the items: a binary search, not a scan from the first
+        // item at every poll, which made a dry run of the paper's 830 k commands quadratic.)
+        const std::size_t started = static_cast<std::size_t>(
+            std::partition_point(items_.begin(), items_.end(), [&](const Item& it) { return it.end <= consumed; }) -
+            items_.begin());
         if (error != 0) {
             const std::size_t failed = started == 0 ? 0 : started - 1;
             const std::string what = items_.empty() ? std::string("a command")
@@ -261,8 +264,13 @@ class RolandStreamer {
     // Records that items [0, items) completed.
     void confirm(std::size_t items) {
         std::size_t done = result_.done;
-        for (std::size_t k = 0; k < items && k < items_.size(); ++k)
-            if (items_[k].index >= 0) done = std::max(done, static_cast<std::size_t>(items_[k].index) + 1);
+        // The program's items come in command order after the re-entry items (index -1):
+        // the last program item among the first `items` has the largest index.
+        for (std::size_t k = std::min(items, items_.size()); k > 0; --k)
+            if (items_[k - 1].index >= 0) {
+                done = std::max(done, static_cast<std::size_t>(items_[k - 1].index) + 1);
+                break;
+            }
         result_.done = done;
         if (o_.journal) o_.journal->done(done, now());
     }
