@@ -18,6 +18,7 @@
 #include "caustic/core/pfm.h"
 #include "caustic/core/photon_tracer.h"
 #include "caustic/core/surface.h"
+#include "caustic/core/target.h"
 #include "caustic/planner/frame.h"
 #include "caustic/planner/plan.h"
 #include "caustic/report/html_report.h"
@@ -59,13 +60,14 @@ double peakRssMb() {
 }
 
 // A wall picture scaled to the target's flux, display-encoded with its white
-// (as `caustic design` writes caustic.png), so pictures compare by eye.
-Image wallDisplay(const Image& irradiance, const Image& target) {
+// and turned as someone facing the wall sees it (as `caustic design` writes
+// caustic.png), so pictures compare by eye.
+Image wallDisplay(const Image& irradiance, const Image& target, bool reflective) {
     Image scaled = irradiance;
     const double total = sum(irradiance);
     const double k = total > 0.0 ? sum(target) / total : 0.0;
     for (float& v : scaled.pixels) v = static_cast<float>(v * k);
-    return encodeForDisplay(scaled, maxValue(target));
+    return viewerFromWall(encodeForDisplay(scaled, maxValue(target)), reflective);
 }
 
 // Deletes a staging directory unless the run got to the end.
@@ -304,7 +306,7 @@ void runRun(const RunCommand& c, bool show_progress) {
     }
     const ImageComparison milled_vs_target = compareToTarget(target.image, milled_trace.irradiance);
     const ImageComparison milled_vs_ideal = compareToTarget(d.trace.irradiance, milled_trace.irradiance);
-    writePngGrey8(stage / "report" / "milled-caustic.png", wallDisplay(milled_trace.irradiance, target.image));
+    writePngGrey8(stage / "report" / "milled-caustic.png", wallDisplay(milled_trace.irradiance, target.image, surface.reflective));
     clock.end();
 
     // ---- 7. The focus strip: the ideal lens's caustic at 0.8 ... 1.2 D.
@@ -317,7 +319,7 @@ void runRun(const RunCommand& c, bool show_progress) {
             t.distance_mm = f * job.assembly.optics.distance_mm;
             const TraceResult r = tracePhotons(surface, t, bar.callback());
             focus.emplace_back(f, compareToTarget(target.image, r.irradiance));
-            writePngGrey8(stage / "report" / fmt::format("focus-{:.1f}.png", f), wallDisplay(r.irradiance, target.image));
+            writePngGrey8(stage / "report" / fmt::format("focus-{:.1f}.png", f), wallDisplay(r.irradiance, target.image, surface.reflective));
         }
     }
     clock.end();
@@ -325,7 +327,8 @@ void runRun(const RunCommand& c, bool show_progress) {
     // ---- 8. The report's pictures and plots.
     clock.begin("report");
     const fs::path rep = stage / "report";
-    writePngGrey8(rep / "target.png", encodeForDisplay(target.image, maxValue(target.image)));
+    writePngGrey8(rep / "target.png",
+                  viewerFromWall(encodeForDisplay(target.image, maxValue(target.image)), surface.reflective));
     writePngGrey8(rep / "relief.png", report::shadedRelief(surface));
     writePngGrey8(rep / "milled-relief.png", report::shadedRelief(milled));
     const double lo = t_min, hi = t_max > t_min ? t_max : t_min + 1.0;
