@@ -3,6 +3,7 @@
 // count, error:N / ALARM:N stop the job, abort = hold, reset, unlock, raise.
 
 #include "grbl_streamer.h"
+#include "stream_session.h"
 
 #include <spdlog/spdlog.h>
 
@@ -53,13 +54,6 @@ std::string shown(const std::string& a) {
 
 }  // namespace
 
-std::string describeCommand(const postproc::ParsedProgram& p, std::size_t k) {
-    if (k >= p.program.commands.size()) return "the end of the program";
-    std::string body(postproc::commandBody(p.program, k));
-    if (body.size() > 40) body = body.substr(0, 40) + "...";
-    return "command " + std::to_string(k + 1) + " (line " + std::to_string(p.program.commands[k].line) + ": '" + body + "')";
-}
-
 std::vector<std::string> grblReentry(const postproc::ParsedProgram& p, std::size_t k, const planner::Machine& machine,
                                      const postproc::ReadOptions& read, const StreamOptions& o) {
     postproc::ProgramReader reader(postproc::Language::Gcode, read);
@@ -100,20 +94,15 @@ std::vector<std::string> grblReentry(const postproc::ParsedProgram& p, std::size
 
 namespace {
 
-class GrblStreamer {
+class GrblStreamer : public StreamSession {
   public:
     GrblStreamer(const postproc::ParsedProgram& p, Transport& link, const planner::Machine& m,
                  const postproc::ReadOptions& read, const StreamOptions& o)
-        : p_(p), link_(link), m_(m), read_(read), o_(o), times_(commandTimes(p, m)) {
-        suffix_s_.assign(times_.size() + 1, 0.0);
-        for (std::size_t k = times_.size(); k-- > 0;) suffix_s_[k] = suffix_s_[k + 1] + times_[k];
-    }
+        : StreamSession(p, link, m, read, o) {}
 
-    StreamResult run() {
+  private:
+    void prepare() override {
         const std::size_t n = p_.program.commands.size();
-        if (o_.resume_from > n) throw InputError("resume: the journal says " + std::to_string(o_.resume_from) +
-                                                 " commands are done, but the program has " + std::to_string(n));
-        result_.done = o_.resume_from;
         if (o_.resume_from > 0) result_.reentry = grblReentry(p_, o_.resume_from, m_, read_, o_);
         {
             postproc::ProgramReader check(postproc::Language::Gcode, read_);
@@ -141,47 +130,19 @@ class GrblStreamer {
             if (it.line.size() > budget_)
                 throw InputError("send: " + (it.index >= 0 ? describeCommand(p_, static_cast<std::size_t>(it.index)) : "a re-entry line") +
                                  " is longer than the device's receive buffer (" + std::to_string(budget_) + " bytes)");
-        queue_s_.assign(items_.size() + 1, 0.0);
-        for (std::size_t i = 0; i < items_.size(); ++i)
-            queue_s_[i + 1] = queue_s_[i] + (items_[i].index >= 0 ? times_[static_cast<std::size_t>(items_[i].index)] : 60.0);
-        if (o_.journal && o_.resume_from > 0) o_.journal->resumed(o_.resume_from);
-        start_s_ = link_.nowS();
-        try {
-            handshake();
-            loop();
-        } catch (const LinkError& e) {
-            if (o_.journal) o_.journal->flush();
-            throw JobError(std::string(e.what()) + "; " + confirmedText() + (o_.journal ? "; resume with --resume" : ""));
-        }
-        result_.elapsed_s = link_.nowS() - start_s_;
-        if (o_.journal) o_.journal->finished();
-        return result_;
+        planQueue(items_);
     }
 
-  private:
     struct Item {
         std::string line;  // with its '\n'
         long index = -1;   // program command; -1 for re-entry
         std::size_t blocks = 0;  // planner blocks (moves) it takes
     };
 
-    double now() const { return link_.nowS(); }
-
-    std::string confirmedText() const {
-        return std::to_string(result_.done) + " commands confirmed (up to " +
-               describeCommand(p_, result_.done == 0 ? 0 : result_.done - 1) + ")";
-    }
-
     std::string itemText(std::size_t i) const {
         if (i >= items_.size()) return "no line (nothing was waiting for an answer)";
         if (items_[i].index >= 0) return describeCommand(p_, static_cast<std::size_t>(items_[i].index));
         return "re-entry line '" + trimmed(items_[i].line) + "' (before " + describeCommand(p_, o_.resume_from) + ")";
-    }
-
-    static std::string fmtS(double s) {
-        char b[32];
-        std::snprintf(b, sizeof b, "%g", s);
-        return b;
     }
 
     void writeAll(std::string_view bytes, double timeout_s, const std::string& what) {
@@ -190,7 +151,7 @@ class GrblStreamer {
         while (done < bytes.size()) {
             done += link_.write(bytes.substr(done), Millis(50));
             if (done < bytes.size() && now() > deadline)
-                throw JobError("the link holds back " + what + ": not sent in " + fmtS(timeout_s) + " s");
+                throw JobError("the link holds back " + what + ": not sent in " + formatSeconds(timeout_s) + " s");
         }
         result_.bytes_sent += bytes.size();
     }
@@ -324,12 +285,12 @@ class GrblStreamer {
         while (status_outstanding_) {
             if (now() >= deadline)
                 throw JobError("the device does not answer: no status report ('?') " + why + " within " +
-                               fmtS(o_.reply_timeout_s) + " s; " + confirmedText());
+                               formatSeconds(o_.reply_timeout_s) + " s; " + confirmedText());
             readSome(Millis(20));
         }
     }
 
-    void handshake() {
+    void handshake() override {
         queryStatus("before the job");
         const double deadline = now() + o_.stall_timeout_s + 60.0;
         while (state_ == "Run" || state_.rfind("Hold", 0) == 0 || state_ == "Jog" || state_ == "Home") {
@@ -347,7 +308,7 @@ class GrblStreamer {
         const double banner_deadline = now() + o_.reply_timeout_s;
         while (!reset_seen_) {
             if (now() >= banner_deadline)
-                throw JobError("the device does not answer: no banner after a soft reset within " + fmtS(o_.reply_timeout_s) + " s");
+                throw JobError("the device does not answer: no banner after a soft reset within " + formatSeconds(o_.reply_timeout_s) + " s");
             readSome(Millis(20));
         }
         fault_.clear();
@@ -410,17 +371,6 @@ class GrblStreamer {
         throw JobError(message);
     }
 
-    void report(bool paused) {
-        if (!o_.progress) return;
-        StreamProgress pr;
-        pr.done = result_.done;
-        pr.total = p_.program.commands.size();
-        pr.elapsed_s = now() - start_s_;
-        pr.eta_s = result_.done < suffix_s_.size() ? suffix_s_[result_.done] : 0.0;
-        pr.paused = paused;
-        o_.progress(pr);
-    }
-
     bool maySend() const {
         if (next_ >= items_.size()) return false;
         if (offset_ > 0) return true;
@@ -428,7 +378,7 @@ class GrblStreamer {
         return in_flight_ + items_[next_].line.size() <= budget_;
     }
 
-    void loop() {
+    void loop() override {
         double last_poll = -1e300, last_report = -1e300;
         last_progress_s_ = now();
         bool paused = false;
@@ -468,7 +418,7 @@ class GrblStreamer {
                 last_poll = now();
             }
             if (status_outstanding_ && now() - status_sent_s_ > o_.reply_timeout_s) {
-                stop("the device does not answer: no status report within " + fmtS(o_.reply_timeout_s) + " s; " +
+                stop("the device does not answer: no status report within " + formatSeconds(o_.reply_timeout_s) + " s; " +
                          confirmedText() + " (stop the machine at its panel if it still moves)",
                      false);
             }
@@ -485,35 +435,18 @@ class GrblStreamer {
                 break;
             }
             if (!paused && acked_ < items_.size()) {
-                const std::size_t from = std::min(confirmed_items_, items_.size());
-                const double queued = queue_s_[std::max(sent_lines_, from + 1)] - queue_s_[from];
-                const double allowed = o_.stall_timeout_s + 1.5 * queued;
-                if (now() - last_progress_s_ > allowed)
-                    stop("the device stalled: no line was taken for " + fmtS(std::round(now() - last_progress_s_)) +
-                             " s (the time model allows " + fmtS(std::round(allowed)) + " s); " + confirmedText(),
-                         false);
+                const double allowed = allowedStallS(confirmed_items_, sent_lines_);
+                if (stalled(allowed)) stop(stalledText("line was taken", allowed), false);
             } else {
                 last_progress_s_ = now();
             }
-            if (now() - last_report >= 0.2) {
-                report(paused);
-                last_report = now();
-            }
+            reportEvery(last_report, paused);
         }
         report(false);
     }
 
-    const postproc::ParsedProgram& p_;
-    Transport& link_;
-    const planner::Machine& m_;
-    const postproc::ReadOptions& read_;
-    const StreamOptions& o_;
-    std::vector<double> times_;
-    std::vector<double> suffix_s_;
-    std::vector<double> queue_s_;
     std::vector<Item> items_;
     std::string rx_;
-    StreamResult result_;
     std::size_t budget_ = 128;
     std::size_t next_ = 0, offset_ = 0;
     std::size_t sent_lines_ = 0, acked_ = 0, in_flight_ = 0;
@@ -531,8 +464,6 @@ class GrblStreamer {
     std::size_t stop_answers_ = 0;
     std::string fault_;
     bool stop_needed_ = false;
-    double start_s_ = 0.0;
-    double last_progress_s_ = 0.0;
 };
 
 }  // namespace

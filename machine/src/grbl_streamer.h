@@ -11,6 +11,4 @@ std::vector<std::string> grblReentry(const postproc::ParsedProgram& program, std
 StreamResult streamGrbl(const postproc::ParsedProgram& program, Transport& link, const planner::Machine& machine,
                         const postproc::ReadOptions& read, const StreamOptions& options);
 
-std::string describeCommand(const postproc::ParsedProgram& program, std::size_t k);
-
 }  // namespace caustic::machine::detail

@@ -9,6 +9,7 @@
 #include "caustic/core/error.h"
 #include "caustic/machine/motion_clock.h"
 #include "grbl_streamer.h"
+#include "stream_session.h"
 
 namespace caustic::machine {
 namespace {
@@ -24,12 +25,8 @@ std::string speed(double mm_s) {
 long steps(double mm, const postproc::ReadOptions& read) { return std::lround(mm * read.machine.rml_steps_per_mm); }
 long stepsUp(double mm, const postproc::ReadOptions& read) { return static_cast<long>(std::ceil(mm * read.machine.rml_steps_per_mm - 1e-9)); }
 
-std::string describe(const postproc::ParsedProgram& p, std::size_t k) {
-    if (k >= p.program.commands.size()) return "the end of the program";
-    std::string body(postproc::commandBody(p.program, k));
-    if (body.size() > 40) body = body.substr(0, 40) + "...";
-    return "command " + std::to_string(k + 1) + " (line " + std::to_string(p.program.commands[k].line) + ": '" + body + "')";
-}
+using detail::describeCommand;
+using detail::formatSeconds;
 
 // One thing to send: a re-entry command or a program command.
 struct Item {
@@ -66,7 +63,7 @@ std::vector<std::string> reentryCommands(const postproc::ParsedProgram& p, std::
     }
     for (std::size_t c = k; c < p.program.commands.size(); ++c)
         if (!p.program.commands[c].repeatable && c == k)
-            throw InputError("resume: " + describe(p, c) + " may not be repeated safely; resume elsewhere");
+            throw InputError("resume: " + describeCommand(p, c) + " may not be repeated safely; resume elsewhere");
     const postproc::MachineState& s = reader.state();
     const double safe_mm = std::max(machine.safe_z_mm, highest_z > -1e299 ? highest_z : machine.safe_z_mm);
     const long zs = stepsUp(safe_mm, read);
@@ -97,20 +94,15 @@ std::vector<std::string> reentryCommands(const postproc::ParsedProgram& p, std::
 
 namespace {
 
-class RolandStreamer {
+class RolandStreamer : public detail::StreamSession {
   public:
     RolandStreamer(const postproc::ParsedProgram& p, Transport& link, const planner::Machine& m,
                    const postproc::ReadOptions& read, const StreamOptions& o)
-        : p_(p), link_(link), m_(m), read_(read), o_(o), times_(commandTimes(p, m)) {
-        suffix_s_.assign(times_.size() + 1, 0.0);
-        for (std::size_t k = times_.size(); k-- > 0;) suffix_s_[k] = suffix_s_[k + 1] + times_[k];
-    }
+        : StreamSession(p, link, m, read, o) {}
 
-    StreamResult run() {
+  private:
+    void prepare() override {
         const std::size_t n = p_.program.commands.size();
-        if (o_.resume_from > n) throw InputError("resume: the journal says " + std::to_string(o_.resume_from) +
-                                                 " commands are done, but the program has " + std::to_string(n));
-        result_.done = o_.resume_from;
         if (o_.resume_from > 0) result_.reentry = reentryCommands(p_, o_.resume_from, m_, read_, o_);
         for (const std::string& s : result_.reentry) items_.push_back({s, -1, 0});
         for (std::size_t k = o_.resume_from; k < n; ++k) {
@@ -119,28 +111,8 @@ class RolandStreamer {
         }
         std::size_t total = 0;
         for (Item& it : items_) it.end = (total += it.bytes.size());
-        // Estimated time of items [0, i); re-entry moves get a generous minute each.
-        queue_s_.assign(items_.size() + 1, 0.0);
-        for (std::size_t i = 0; i < items_.size(); ++i)
-            queue_s_[i + 1] = queue_s_[i] + (items_[i].index >= 0 ? times_[static_cast<std::size_t>(items_[i].index)] : 60.0);
-        if (o_.journal && o_.resume_from > 0) o_.journal->resumed(o_.resume_from);
-        start_s_ = link_.nowS();
-        try {
-            waitIdleAndSize();
-            loop();
-        } catch (const LinkError& e) {
-            if (o_.journal) o_.journal->flush();
-            throw JobError(std::string(e.what()) + "; " + std::to_string(result_.done) + " commands confirmed (up to " +
-                           describe(p_, result_.done == 0 ? 0 : result_.done - 1) + ")" +
-                           (o_.journal ? "; resume with --resume" : ""));
-        }
-        result_.elapsed_s = link_.nowS() - start_s_;
-        if (o_.journal) o_.journal->finished();
-        return result_;
+        planQueue(items_);
     }
-
-  private:
-    double now() const { return link_.nowS(); }
 
     void writeAll(std::string_view bytes, double timeout_s, const std::string& what) {
         const double deadline = now() + timeout_s;
@@ -165,19 +137,12 @@ class RolandStreamer {
                 return a;
             }
             if (now() >= deadline)
-                throw JobError("the device does not answer: no reply to " + what + " within " + fmtS(o_.reply_timeout_s) +
-                               " s; " + std::to_string(result_.done) + " commands confirmed (up to " +
-                               describe(p_, result_.done == 0 ? 0 : result_.done - 1) + ")");
+                throw JobError("the device does not answer: no reply to " + what + " within " +
+                               formatSeconds(o_.reply_timeout_s) + " s; " + confirmedText());
             char buf[256];
             const std::size_t got = link_.read(buf, sizeof buf, Millis(20));
             rx_.append(buf, got);
         }
-    }
-
-    static std::string fmtS(double s) {
-        char b[32];
-        std::snprintf(b, sizeof b, "%g", s);
-        return b;
     }
 
     long number(const std::string& a, const std::string& what) {
@@ -192,7 +157,8 @@ class RolandStreamer {
         return v;
     }
 
-    void waitIdleAndSize() {
+    // Waits for the device to be idle and learns its buffer's size.
+    void handshake() override {
         // ESC.K first: whatever the device still holds from an earlier session (a half-received
         // command after a pulled cable, commands past the journal) goes; the running one finishes.
         writeAll("\x1b.K", o_.write_timeout_s, "ESC.K");
@@ -231,7 +197,7 @@ class RolandStreamer {
         if (error != 0) {
             const std::size_t failed = started == 0 ? 0 : started - 1;
             const std::string what = items_.empty() ? std::string("a command")
-                                     : items_[failed].index >= 0 ? describe(p_, static_cast<std::size_t>(items_[failed].index))
+                                     : items_[failed].index >= 0 ? describeCommand(p_, static_cast<std::size_t>(items_[failed].index))
                                                                 : "re-entry command '" + std::string(items_[failed].bytes) + "'";
             confirm(failed);
             safeStop();
@@ -292,18 +258,7 @@ class RolandStreamer {
         }
     }
 
-    void report(bool paused) {
-        if (!o_.progress) return;
-        StreamProgress pr;
-        pr.done = result_.done;
-        pr.total = p_.program.commands.size();
-        pr.elapsed_s = now() - start_s_;
-        pr.eta_s = result_.done < suffix_s_.size() ? suffix_s_[result_.done] : 0.0;
-        pr.paused = paused;
-        o_.progress(pr);
-    }
-
-    void loop() {
+    void loop() override {
         std::size_t next = 0, offset = 0;
         double last_poll = -1e300, last_report = -1e300;
         last_progress_s_ = now();
@@ -344,41 +299,22 @@ class RolandStreamer {
             }
             // Progress: what the device holds may take its estimated time, plus the stall allowance.
             if (!paused && confirmed_items_ < items_.size()) {
-                const double queued = queue_s_[std::max(next, confirmed_items_ + 1)] - queue_s_[confirmed_items_];
-                const double allowed = o_.stall_timeout_s + 1.5 * queued;
-                if (now() - last_progress_s_ > allowed)
-                    throw JobError("the device stalled: no command completed for " + fmtS(std::round(now() - last_progress_s_)) +
-                                   " s (the time model allows " + fmtS(std::round(allowed)) + " s); " +
-                                   std::to_string(result_.done) + " commands confirmed (up to " +
-                                   describe(p_, result_.done == 0 ? 0 : result_.done - 1) + ")");
+                const double allowed = allowedStallS(confirmed_items_, next);
+                if (stalled(allowed)) throw JobError(stalledText("command completed", allowed));
             } else {
                 last_progress_s_ = now();
             }
-            if (now() - last_report >= 0.2) {
-                report(paused);
-                last_report = now();
-            }
+            reportEvery(last_report, paused);
         }
         report(false);
     }
 
-    const postproc::ParsedProgram& p_;
-    Transport& link_;
-    const planner::Machine& m_;
-    const postproc::ReadOptions& read_;
-    const StreamOptions& o_;
-    std::vector<double> times_;
     std::vector<Item> items_;
-    std::vector<double> queue_s_;
-    std::vector<double> suffix_s_;  // estimated time of commands [k, n)
     std::string rx_;
-    StreamResult result_;
     std::size_t sent_ = 0;
     long buffer_size_ = 0;
     std::size_t confirmed_items_ = 0;
     bool idle_ = false;
-    double start_s_ = 0.0;
-    double last_progress_s_ = 0.0;
 };
 
 }  // namespace

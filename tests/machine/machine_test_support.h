@@ -1,23 +1,34 @@
 #pragma once
-// Helpers for the tests of the byte path: a background `caustic` process (a
-// device-sim, a sender), the pty a device-sim opened, and the device's log.
+// Helpers for the machine module's tests: a small job and what a device
+// should log of it, a JobError's message, the pause check both dialects share;
+// and for the byte path, a background `caustic` process (a device-sim, a
+// sender), the pty a device-sim opened, and the device's log.
 
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <thread>
 #include <vector>
 
+#include "caustic/machine/device.h"
+#include "caustic/machine/streamer.h"
+#include "caustic/planner/toolpath.h"
+#include "postproc/postproc_test_support.h"
 #include "test_support.h"
 
-namespace caustic::machine::test_pty {
+namespace caustic::machine::machine_test {
 
 using namespace std::chrono_literals;
 namespace test = caustic::test;
@@ -89,6 +100,70 @@ inline std::string squeeze(std::string_view s) {
     return out;
 }
 
+// A 20 x 20 mm raster finishing pass, 6 mm deep in 3 mm stock.
+inline planner::Toolpath smallJob(double spacing_mm = 0.25) {
+    planner::Toolpath path;
+    path.machine = "Roland EGX-600";
+    path.tool = "C2-171-010K";
+    path.park_mm = {0.0, 0.0, 10.0};
+    path.passes.push_back(test::rasterPass("fine", 20.0, 20.0, 6.0, 3.0, spacing_mm, 0.4));
+    return path;
+}
+
+// The program's commands [from, to) as a device logs them: comments are not
+// sent, empty commands not logged.
+inline std::vector<std::string> bodies(const postproc::ParsedProgram& p, std::size_t from = 0, std::size_t to = SIZE_MAX) {
+    std::vector<std::string> out;
+    for (std::size_t k = from; k < std::min(to, p.program.commands.size()); ++k) {
+        if (p.program.commands[k].kind == postproc::CommandKind::Comment) continue;
+        std::string b = squeeze(p.program.bytes(k));
+        if (!b.empty()) out.push_back(b);
+    }
+    return out;
+}
+
+inline std::vector<std::string> executedBodies(const Device& d) {
+    std::vector<std::string> out;
+    for (const auto& e : d.executed()) out.push_back(e.text);
+    return out;
+}
+
+// The message of the JobError that f throws.
+inline std::string jobError(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const JobError& e) {
+        return e.what();
+    }
+    return "(no JobError)";
+}
+
+// Pauses the job after 50 commands; while paused (200 progress reports) the
+// device executes nothing; then resumes, and the whole program runs once.
+inline void expectPauseStopsTheMillAndResumeFinishes(const postproc::ParsedProgram& p, Device& device, Transport& link,
+                                                     const planner::Machine& m) {
+    std::atomic<int> control{0};
+    StreamOptions so;
+    so.control = &control;
+    int paused_reports = 0;
+    std::size_t executed_when_paused = 0;
+    so.progress = [&](const StreamProgress& pr) {
+        if (pr.done > 50 && paused_reports == 0) control = static_cast<int>(StreamControl::pause);
+        if (pr.paused) {
+            ++paused_reports;
+            if (paused_reports == 100) executed_when_paused = device.executed().size();
+            if (paused_reports == 200) {
+                EXPECT_EQ(device.executed().size(), executed_when_paused);  // the mill has stopped
+                control = static_cast<int>(StreamControl::run);
+            }
+        }
+    };
+    const StreamResult r = streamProgram(p, link, m, {}, so);
+    EXPECT_GE(paused_reports, 200);
+    EXPECT_EQ(r.done, p.program.commands.size());
+    EXPECT_EQ(executedBodies(device), bodies(p));
+}
+
 inline std::vector<std::string> lines(const std::string& text) {
     std::vector<std::string> out;
     std::size_t a = 0;
@@ -101,4 +176,4 @@ inline std::vector<std::string> lines(const std::string& text) {
     return out;
 }
 
-}  // namespace caustic::machine::test_pty
+}  // namespace caustic::machine::machine_test

@@ -21,20 +21,14 @@
 #include "caustic/planner/removal.h"
 #include "caustic/postproc/gcode_writer.h"
 #include "caustic/postproc/rml1_writer.h"
+#include "machine/machine_test_support.h"
 #include "postproc/postproc_test_support.h"
 #include "test_support.h"
 
 namespace caustic::machine {
 namespace {
 
-planner::Toolpath smallJob(double spacing_mm = 0.25) {
-    planner::Toolpath path;
-    path.machine = "Roland EGX-600";
-    path.tool = "C2-171-010K";
-    path.park_mm = {0.0, 0.0, 10.0};
-    path.passes.push_back(test::rasterPass("fine", 20.0, 20.0, 6.0, 3.0, spacing_mm, 0.4));
-    return path;
-}
+using namespace machine_test;
 
 postproc::ParsedProgram parsedText(postproc::Language lang, const std::string& text) {
     postproc::ParsedProgram r = postproc::parseProgram(lang, text, {});
@@ -46,45 +40,11 @@ postproc::ParsedProgram gcodeJob(double spacing_mm = 0.25) {
     return parsedText(postproc::Language::Gcode, postproc::writeGcode(smallJob(spacing_mm), test::egxOptions()).text);
 }
 
-std::string squeeze(std::string_view s) {
-    std::string out;
-    for (char c : s)
-        if (c != ' ' && c != '\t' && c != '\r' && c != '\n') out.push_back(c);
-    if (!out.empty() && out.back() == ';') out.pop_back();
-    return out;
-}
-
-// The program's lines as the device logs them (comment lines are not sent).
-std::vector<std::string> bodies(const postproc::ParsedProgram& p, std::size_t from = 0, std::size_t to = SIZE_MAX) {
-    std::vector<std::string> out;
-    for (std::size_t k = from; k < std::min(to, p.program.commands.size()); ++k) {
-        if (p.program.commands[k].kind == postproc::CommandKind::Comment) continue;
-        std::string b = squeeze(p.program.bytes(k));
-        if (!b.empty()) out.push_back(b);
-    }
-    return out;
-}
-
-std::vector<std::string> executedBodies(const Device& d) {
-    std::vector<std::string> out;
-    for (const auto& e : d.executed()) out.push_back(e.text);
-    return out;
-}
-
 // The program command index of the n-th line sent (comments are not sent).
 std::size_t nthSent(const postproc::ParsedProgram& p, std::size_t n) {
     for (std::size_t k = 0; k < p.program.commands.size(); ++k)
         if (p.program.commands[k].kind != postproc::CommandKind::Comment && n-- == 0) return k;
     return SIZE_MAX;
-}
-
-std::string jobError(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const JobError& e) {
-        return e.what();
-    }
-    return "(no JobError)";
 }
 
 // A link that fails after `limit` bytes; with `power` the device loses power at that moment.
@@ -380,26 +340,7 @@ TEST(GrblStreamer, AbortHoldsResetsAndRaisesAndPauseStopsAtALine) {
     {
         GrblDevice device(m);
         SimulatedLink link(device, 11520.0);
-        std::atomic<int> control{0};
-        StreamOptions so;
-        so.control = &control;
-        int paused_reports = 0;
-        std::size_t executed_when_paused = 0;
-        so.progress = [&](const StreamProgress& pr) {
-            if (pr.done > 50 && paused_reports == 0) control = static_cast<int>(StreamControl::pause);
-            if (pr.paused) {
-                ++paused_reports;
-                if (paused_reports == 100) executed_when_paused = device.executed().size();
-                if (paused_reports == 200) {
-                    EXPECT_EQ(device.executed().size(), executed_when_paused);  // the mill has stopped
-                    control = static_cast<int>(StreamControl::run);
-                }
-            }
-        };
-        const StreamResult r = streamProgram(p, link, m, {}, so);
-        EXPECT_GE(paused_reports, 200);
-        EXPECT_EQ(r.done, p.program.commands.size());
-        EXPECT_EQ(executedBodies(device), bodies(p));
+        expectPauseStopsTheMillAndResumeFinishes(p, device, link, m);
     }
 }
 

@@ -24,7 +24,7 @@ namespace caustic::machine {
 namespace {
 
 using namespace std::chrono_literals;
-using namespace test_pty;
+using namespace machine_test;
 
 std::string squeezeLine(std::string_view s) {
     std::string out;

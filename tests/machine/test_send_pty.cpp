@@ -30,7 +30,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-using namespace test_pty;
+using namespace machine_test;
 
 struct Job {
     test::TempDir dir;

@@ -16,20 +16,14 @@
 #include "caustic/machine/streamer.h"
 #include "caustic/planner/removal.h"
 #include "caustic/postproc/rml1_writer.h"
+#include "machine/machine_test_support.h"
 #include "postproc/postproc_test_support.h"
 #include "test_support.h"
 
 namespace caustic::machine {
 namespace {
 
-planner::Toolpath smallJob(double spacing_mm = 0.25) {
-    planner::Toolpath path;
-    path.machine = "Roland EGX-600";
-    path.tool = "C2-171-010K";
-    path.park_mm = {0.0, 0.0, 10.0};
-    path.passes.push_back(test::rasterPass("fine", 20.0, 20.0, 6.0, 3.0, spacing_mm, 0.4));
-    return path;
-}
+using namespace machine_test;
 
 postproc::ParsedProgram parsed(const planner::Toolpath& path) {
     const postproc::Program p = postproc::writeRml1(path, test::egxOptions());
@@ -37,30 +31,6 @@ postproc::ParsedProgram parsed(const planner::Toolpath& path) {
     postproc::ParsedProgram r = postproc::parseProgram(postproc::Language::Rml1, p.text, read);
     EXPECT_TRUE(r.errors.empty()) << (r.errors.empty() ? "" : r.errors.front().describe());
     return r;
-}
-
-std::string squeeze(std::string_view s) {
-    std::string out;
-    for (char c : s)
-        if (c != ' ' && c != '\t' && c != '\r' && c != '\n') out.push_back(c);
-    if (!out.empty() && out.back() == ';') out.pop_back();
-    return out;
-}
-
-// The program's commands as the device logs them (empty commands are not logged).
-std::vector<std::string> bodies(const postproc::ParsedProgram& p, std::size_t from = 0, std::size_t to = SIZE_MAX) {
-    std::vector<std::string> out;
-    for (std::size_t k = from; k < std::min(to, p.program.commands.size()); ++k) {
-        std::string b = squeeze(p.program.bytes(k));
-        if (!b.empty()) out.push_back(b);
-    }
-    return out;
-}
-
-std::vector<std::string> executedBodies(const Device& d) {
-    std::vector<std::string> out;
-    for (const auto& e : d.executed()) out.push_back(e.text);
-    return out;
 }
 
 // A link that fails (like a pulled cable) after `limit` bytes have gone out.
@@ -84,15 +54,6 @@ class CuttableLink : public Transport {
     Transport& inner_;
     std::size_t limit_, sent_ = 0;
 };
-
-std::string jobError(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const JobError& e) {
-        return e.what();
-    }
-    return "(no JobError)";
-}
 
 TEST(Streamer, EveryCommandRunsOnceInOrderAndTheBufferNeverOverflows) {
     const postproc::ParsedProgram p = parsed(smallJob());
@@ -262,26 +223,7 @@ TEST(Streamer, PauseStopsAtACommandBoundaryAndResumeContinues) {
     planner::Machine m;
     RolandDevice device(m);
     SimulatedLink link(device, 960.0);
-    std::atomic<int> control{0};
-    StreamOptions so;
-    so.control = &control;
-    int paused_reports = 0;
-    std::size_t executed_when_paused = 0;
-    so.progress = [&](const StreamProgress& pr) {
-        if (pr.done > 50 && paused_reports == 0) control = static_cast<int>(StreamControl::pause);
-        if (pr.paused) {
-            ++paused_reports;
-            if (paused_reports == 100) executed_when_paused = device.executed().size();
-            if (paused_reports == 200) {
-                EXPECT_EQ(device.executed().size(), executed_when_paused);  // the mill has stopped
-                control = static_cast<int>(StreamControl::run);
-            }
-        }
-    };
-    const StreamResult r = streamProgram(p, link, m, {}, so);
-    EXPECT_GE(paused_reports, 200);
-    EXPECT_EQ(r.done, p.program.commands.size());
-    EXPECT_EQ(executedBodies(device), bodies(p));
+    expectPauseStopsTheMillAndResumeFinishes(p, device, link, m);
 }
 
 TEST(Streamer, ResumeRefusesAJournalOfAnotherProgram) {
