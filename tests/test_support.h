@@ -10,11 +10,13 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "caustic/core/error.h"
 #include "caustic/core/image.h"
 
 namespace caustic::test {
@@ -137,6 +139,16 @@ inline int countLines(const std::string& s) {
     for (char c : s) n += c == '\n';
     if (!s.empty() && s.back() != '\n') ++n;
     return n;
+}
+
+// The message of the InputError that f throws; empty if it throws none.
+inline std::string inputErrorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
 }
 
 }  // namespace caustic::test

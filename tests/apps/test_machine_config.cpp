@@ -14,14 +14,7 @@ using caustic::test::writeBytes;
 namespace {
 const std::filesystem::path kConfigs = std::filesystem::path(CAUSTIC_SOURCE_DIR) / "configs";
 
-std::string errorOf(auto&& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
-}
+using test::inputErrorOf;
 }  // namespace
 
 TEST(MachineConfig, ShippedFilesEqualTheBuiltInDefaults) {
@@ -89,17 +82,17 @@ TEST(MachineConfig, EveryShippedToolAndStockLoads) {
 TEST(MachineConfig, UnknownKeysAndTablesNameTheKeyAndTheFile) {
     TempDir dir;
     writeBytes(dir / "m.toml", "[machine]\nbaud = 9600\n");
-    std::string e = errorOf([&] { cli::readMachine(dir / "m.toml"); });
+    std::string e = inputErrorOf([&] { cli::readMachine(dir / "m.toml"); });
     EXPECT_NE(e.find("m.toml"), std::string::npos) << e;
     EXPECT_NE(e.find("machine.baud"), std::string::npos) << e;
     writeBytes(dir / "t.toml", "[tool]\ncone_angle_deg = 30\n[finish]\nfeed_mm_s = 3\n");
-    e = errorOf([&] { cli::readTool(dir / "t.toml"); });
+    e = inputErrorOf([&] { cli::readTool(dir / "t.toml"); });
     EXPECT_NE(e.find("[finish]"), std::string::npos) << e;
     writeBytes(dir / "t2.toml", "[tool]\ncone_angle_deg = 30\n[fine]\nleave_mm = 0.1\n");
-    e = errorOf([&] { cli::readTool(dir / "t2.toml"); });
+    e = inputErrorOf([&] { cli::readTool(dir / "t2.toml"); });
     EXPECT_NE(e.find("fine.leave_mm"), std::string::npos) << e;
     writeBytes(dir / "s.toml", "[stock]\nsize_z_mm = 3\n");
-    e = errorOf([&] { cli::readStock(dir / "s.toml", planner::Machine{}); });
+    e = inputErrorOf([&] { cli::readStock(dir / "s.toml", planner::Machine{}); });
     EXPECT_NE(e.find("stock.size_z_mm"), std::string::npos) << e;
 }
 
@@ -107,7 +100,7 @@ TEST(MachineConfig, BadValuesAreRejected) {
     TempDir dir;
     auto toolError = [&](const std::string& body) {
         writeBytes(dir / "t.toml", body);
-        return errorOf([&] { cli::readTool(dir / "t.toml"); });
+        return inputErrorOf([&] { cli::readTool(dir / "t.toml"); });
     };
     EXPECT_NE(toolError("[tool]\nshape = \"cone\"\n").find("cone_angle_deg"), std::string::npos);
     EXPECT_NE(toolError("[tool]\ncone_angle_deg = 30\ntip_diameter_mm = 5\n").find("wider than its shank"),
@@ -122,14 +115,14 @@ TEST(MachineConfig, BadValuesAreRejected) {
     EXPECT_NE(toolError("[tool]\nshape = \"drill\"\n").find("tool.shape"), std::string::npos);
 
     writeBytes(dir / "m.toml", "[machine]\nrml_min = 5\nrml_max = 5\n");
-    EXPECT_NE(errorOf([&] { cli::readMachine(dir / "m.toml"); }).find("rml_min"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "m.toml"); }).find("rml_min"), std::string::npos);
     writeBytes(dir / "m2.toml", "[machine]\nacceleration_mm_s2 = 0\n");
-    EXPECT_NE(errorOf([&] { cli::readMachine(dir / "m2.toml"); }).find("acceleration_mm_s2"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "m2.toml"); }).find("acceleration_mm_s2"), std::string::npos);
     writeBytes(dir / "s.toml", "[stock]\ntable_x_mm = 600\n");
-    EXPECT_NE(errorOf([&] { cli::readStock(dir / "s.toml", planner::Machine{}); }).find("envelope"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { cli::readStock(dir / "s.toml", planner::Machine{}); }).find("envelope"), std::string::npos);
     writeBytes(dir / "s2.toml", "[stock]\nthickness_mm = 40\n");
-    EXPECT_NE(errorOf([&] { cli::readStock(dir / "s2.toml", planner::Machine{}); }).find("Z travel"), std::string::npos);
-    EXPECT_NE(errorOf([&] { cli::readMachine(dir / "missing.toml"); }).find("missing.toml"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { cli::readStock(dir / "s2.toml", planner::Machine{}); }).find("Z travel"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "missing.toml"); }).find("missing.toml"), std::string::npos);
     writeBytes(dir / "bad.toml", "[machine\n");
-    EXPECT_NE(errorOf([&] { cli::readMachine(dir / "bad.toml"); }).find("bad.toml:"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "bad.toml"); }).find("bad.toml:"), std::string::npos);
 }

@@ -12,14 +12,7 @@ using namespace caustic;
 
 namespace {
 
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
-}
+using test::inputErrorOf;
 
 }  // namespace
 
@@ -43,37 +36,37 @@ TEST(TomlReader, ReadsEachTypeAndRefusesTheWrongOne) {
     EXPECT_TRUE(b);
     EXPECT_EQ(s, "x");
     EXPECT_EQ(w, 3.0);
-    EXPECT_EQ(errorOf([&] { r.read("n", u); }), "f.toml: t.n is out of range: -1");
+    EXPECT_EQ(inputErrorOf([&] { r.read("n", u); }), "f.toml: t.n is out of range: -1");
     EXPECT_EQ(u, 5u);
-    EXPECT_EQ(errorOf([&] { r.read("big", small); }), "f.toml: t.big is out of range: 300");
-    EXPECT_EQ(errorOf([&] { r.read("nan", d); }), "f.toml: t.nan must be finite");
-    EXPECT_EQ(errorOf([&] { r.read("d", i); }), "f.toml: t.d must be an integer");
-    EXPECT_EQ(errorOf([&] { r.read("s", d); }), "f.toml: t.s must be a number");
-    EXPECT_EQ(errorOf([&] { r.read("i", b); }), "f.toml: t.i must be true or false");
-    EXPECT_EQ(errorOf([&] { r.read("b", s); }), "f.toml: t.b must be a string");
-    EXPECT_EQ(errorOf([&] { r.rejectUnknown(); }), "");  // every key was asked for
+    EXPECT_EQ(inputErrorOf([&] { r.read("big", small); }), "f.toml: t.big is out of range: 300");
+    EXPECT_EQ(inputErrorOf([&] { r.read("nan", d); }), "f.toml: t.nan must be finite");
+    EXPECT_EQ(inputErrorOf([&] { r.read("d", i); }), "f.toml: t.d must be an integer");
+    EXPECT_EQ(inputErrorOf([&] { r.read("s", d); }), "f.toml: t.s must be a number");
+    EXPECT_EQ(inputErrorOf([&] { r.read("i", b); }), "f.toml: t.i must be true or false");
+    EXPECT_EQ(inputErrorOf([&] { r.read("b", s); }), "f.toml: t.b must be a string");
+    EXPECT_EQ(inputErrorOf([&] { r.rejectUnknown(); }), "");  // every key was asked for
     const toml::table extra = toml::parse("known = 1\ntypo = 2\n");
     cli::TableReader e(&extra, "f.toml", "t");
     int known = 0;
     e.read("known", known);
-    EXPECT_EQ(errorOf([&] { e.rejectUnknown(); }), "f.toml: unknown key t.typo");
+    EXPECT_EQ(inputErrorOf([&] { e.rejectUnknown(); }), "f.toml: unknown key t.typo");
     cli::TableReader none(nullptr, "f.toml", "t");  // a table the file does not have
     EXPECT_FALSE(none.read("known", known));
-    EXPECT_EQ(errorOf([&] { none.rejectUnknown(); }), "");
+    EXPECT_EQ(inputErrorOf([&] { none.rejectUnknown(); }), "");
 }
 
 TEST(TomlReader, FilesAndTables) {
     test::TempDir dir;
-    EXPECT_EQ(errorOf([&] { cli::parseTomlFile(dir / "missing.toml"); }), (dir / "missing.toml").string() + ": no such file");
+    EXPECT_EQ(inputErrorOf([&] { cli::parseTomlFile(dir / "missing.toml"); }), (dir / "missing.toml").string() + ": no such file");
     std::ofstream(dir / "bad.toml") << "[material]\nior = = 1\n";
-    EXPECT_EQ(errorOf([&] { cli::parseTomlFile(dir / "bad.toml"); }).rfind((dir / "bad.toml").string() + ":2:", 0), 0u);
+    EXPECT_EQ(inputErrorOf([&] { cli::parseTomlFile(dir / "bad.toml"); }).rfind((dir / "bad.toml").string() + ":2:", 0), 0u);
     const toml::table root = toml::parse("[a]\nx = 1\n[b]\ny = 2\n");
-    EXPECT_EQ(errorOf([&] { cli::checkTables(root, "f.toml", {"a", "b"}); }), "");
-    EXPECT_EQ(errorOf([&] { cli::checkTables(root, "f.toml", {"a"}); }), "f.toml: unknown table [b]");
-    EXPECT_EQ(errorOf([&] { cli::checkTables(toml::parse("a = 1\n"), "f.toml", {"a"}); }), "f.toml: a must be a table");
+    EXPECT_EQ(inputErrorOf([&] { cli::checkTables(root, "f.toml", {"a", "b"}); }), "");
+    EXPECT_EQ(inputErrorOf([&] { cli::checkTables(root, "f.toml", {"a"}); }), "f.toml: unknown table [b]");
+    EXPECT_EQ(inputErrorOf([&] { cli::checkTables(toml::parse("a = 1\n"), "f.toml", {"a"}); }), "f.toml: a must be a table");
     // Through a loader: a material's index may not be infinite, and may not be missing.
     std::ofstream(dir / "inf.toml") << "[material]\nior = inf\n";
-    EXPECT_EQ(errorOf([&] { cli::readMaterial(dir / "inf.toml"); }), (dir / "inf.toml").string() + ": material.ior must be finite");
+    EXPECT_EQ(inputErrorOf([&] { cli::readMaterial(dir / "inf.toml"); }), (dir / "inf.toml").string() + ": material.ior must be finite");
     std::ofstream(dir / "none.toml") << "[material]\nname = \"glass\"\n";
-    EXPECT_EQ(errorOf([&] { cli::readMaterial(dir / "none.toml"); }), (dir / "none.toml").string() + ": material.ior is missing");
+    EXPECT_EQ(inputErrorOf([&] { cli::readMaterial(dir / "none.toml"); }), (dir / "none.toml").string() + ": material.ior is missing");
 }
