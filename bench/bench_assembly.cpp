@@ -5,10 +5,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include "caustic/core/annealing.h"
-#include "caustic/core/assignment.h"
-#include "caustic/core/patch_grid.h"
-#include "caustic/core/rng.h"
+#include "caustic/core/lens/annealing.h"
+#include "caustic/core/lens/assignment.h"
+#include "caustic/core/lens/patch_grid.h"
+#include "caustic/core/util/rng.h"
 
 using namespace caustic;
 

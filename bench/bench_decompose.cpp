@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "caustic/core/ccvt.h"
-#include "caustic/core/decompose.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/sampling.h"
-#include "caustic/core/sparse_em.h"
+#include "caustic/core/decomposition/ccvt.h"
+#include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/decomposition/sampling.h"
+#include "caustic/core/decomposition/sparse_em.h"
 
 using namespace caustic;
 

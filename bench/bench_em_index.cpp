@@ -22,10 +22,10 @@
 #include <cstdio>
 #include <string>
 
-#include "caustic/core/decompose.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/kernel_grid.h"
-#include "caustic/core/sampling.h"
+#include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/decomposition/kernel_grid.h"
+#include "caustic/core/decomposition/sampling.h"
 
 using namespace caustic;
 

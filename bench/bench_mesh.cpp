@@ -18,7 +18,7 @@
 #include <filesystem>
 #include <string>
 
-#include "caustic/core/mesh_export.h"
+#include "caustic/core/io/mesh_export.h"
 
 using namespace caustic;
 

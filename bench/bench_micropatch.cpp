@@ -12,8 +12,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "caustic/core/gradient_integration.h"
-#include "caustic/core/micropatch.h"
+#include "caustic/core/lens/gradient_integration.h"
+#include "caustic/core/lens/micropatch.h"
 
 using namespace caustic;
 

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "caustic/core/photon_tracer.h"
+#include "caustic/core/simulation/photon_tracer.h"
 
 using namespace caustic;
 

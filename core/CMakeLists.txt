@@ -1,6 +1,7 @@
-# core: images, targets, sampling, CCVT, sparse EM, micropatches, surfaces, the
-# photon tracer, the image metrics and the mesh export (OpenMesh stays private).
-file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# core, by area: decomposition (sampling, CCVT, sparse EM, the mixture), lens
+# (micropatches, assembly, the surface), simulation (photon tracer, metrics), io
+# (images, PFM, mixture JSON, mesh export, atomic files) and util.
+file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(caustic_core STATIC ${CORE_SOURCES})
 add_library(caustic::core ALIAS caustic_core)
 target_include_directories(caustic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

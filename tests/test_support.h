@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "caustic/core/error.h"
-#include "caustic/core/image.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/util/image.h"
 
 namespace caustic::test {
 

@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "cli/decompose_command.h"
 #include "cli/design_command.h"
 #include "cli/mesh_command.h"

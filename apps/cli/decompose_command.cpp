@@ -2,12 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
-#include "caustic/core/error.h"
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/metrics.h"
-#include "caustic/core/mixture_io.h"
-#include "caustic/core/mixture_render.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/io/mixture_io.h"
+#include "caustic/core/decomposition/mixture_render.h"
 #include "cli/job_config.h"
 #include "cli/progress_bar.h"
 

@@ -7,7 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "caustic/core/decompose.h"
+#include "caustic/core/decomposition/decompose.h"
 
 namespace caustic::cli {
 

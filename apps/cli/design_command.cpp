@@ -4,16 +4,16 @@
 
 #include <cmath>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/mesh_export.h"
-#include "caustic/core/metrics.h"
-#include "caustic/core/mixture_io.h"
-#include "caustic/core/mixture_render.h"
-#include "caustic/core/pfm.h"
-#include "caustic/core/photon_tracer.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/io/mesh_export.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/io/mixture_io.h"
+#include "caustic/core/decomposition/mixture_render.h"
+#include "caustic/core/io/pfm.h"
+#include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/lens/surface.h"
 #include "cli/material_config.h"
 #include "cli/progress_bar.h"
 

@@ -10,10 +10,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/decompose.h"
-#include "caustic/core/lens_assembly.h"
-#include "caustic/core/photon_tracer.h"
-#include "caustic/core/target.h"
+#include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/lens/lens_assembly.h"
+#include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/lens/target.h"
 #include "cli/job_config.h"
 
 namespace caustic::cli {

@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"

@@ -7,9 +7,9 @@
 #include <optional>
 #include <string>
 
-#include "caustic/core/decompose.h"
-#include "caustic/core/lens_assembly.h"
-#include "caustic/core/photon_tracer.h"
+#include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/lens/lens_assembly.h"
+#include "caustic/core/simulation/photon_tracer.h"
 
 namespace caustic::cli {
 

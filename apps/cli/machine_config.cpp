@@ -4,7 +4,7 @@
 #include <limits>
 #include <string>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "cli/toml_reader.h"
 
 namespace caustic::cli {

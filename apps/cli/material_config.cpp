@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "cli/toml_reader.h"
 
 namespace caustic::cli {

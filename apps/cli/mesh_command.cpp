@@ -4,10 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
-#include "caustic/core/mesh_export.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/mesh_export.h"
+#include "caustic/core/lens/surface.h"
 
 namespace caustic::cli {
 namespace {

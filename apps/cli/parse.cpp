@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::cli {
 

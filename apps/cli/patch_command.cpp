@@ -5,8 +5,8 @@
 #include <chrono>
 #include <cmath>
 
-#include "caustic/core/error.h"
-#include "caustic/core/micropatch.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/lens/micropatch.h"
 #include "cli/material_config.h"
 #include "cli/parse.h"
 

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/planner/plan.h"
 #include "caustic/planner/removal.h"
 #include "caustic/planner/toolpath_io.h"

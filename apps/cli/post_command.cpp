@@ -6,7 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/postproc/gcode_writer.h"
 #include "caustic/postproc/program_estimate.h"

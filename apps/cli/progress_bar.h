@@ -5,7 +5,7 @@
 #include <string>
 #include <string_view>
 
-#include "caustic/core/progress.h"
+#include "caustic/core/util/progress.h"
 
 namespace caustic::cli {
 

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
-#include "caustic/core/pfm.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/pfm.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/machine/device_link.h"
 #include "caustic/machine/grbl_device.h"
 #include "caustic/machine/journal.h"

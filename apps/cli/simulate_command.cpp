@@ -7,14 +7,14 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/metrics.h"
-#include "caustic/core/pfm.h"
-#include "caustic/core/photon_tracer.h"
-#include "caustic/core/surface.h"
-#include "caustic/core/target.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/io/pfm.h"
+#include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/lens/surface.h"
+#include "caustic/core/lens/target.h"
 #include "cli/progress_bar.h"
 
 namespace caustic::cli {

@@ -13,7 +13,7 @@
 #include <string>
 #include <type_traits>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::cli {
 

@@ -12,7 +12,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/machine/grbl_device.h"
 #include "caustic/machine/motion_clock.h"
 

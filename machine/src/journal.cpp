@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::machine {
 

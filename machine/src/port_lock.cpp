@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::machine {
 namespace {

@@ -11,7 +11,7 @@
 #include <cstring>
 #include <memory>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/machine/termios_transport.h"
 
 namespace caustic::machine {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/machine/streamer.h"
 
 namespace caustic::machine::detail {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/machine/motion_clock.h"
 #include "grbl_streamer.h"
 #include "stream_session.h"

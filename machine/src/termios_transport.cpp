@@ -12,7 +12,7 @@
 #include <chrono>
 #include <cstring>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::machine {
 namespace {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::planner {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::planner {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::planner {
 

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cmath>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/planner/compensate.h"
 #include "caustic/planner/removal.h"
 

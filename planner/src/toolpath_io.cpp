@@ -6,8 +6,8 @@
 #include <string_view>
 #include <vector>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::planner {
 namespace {

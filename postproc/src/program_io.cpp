@@ -4,8 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "caustic/core/atomic_file.h"
-#include "caustic/core/error.h"
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::postproc {
 

@@ -3,7 +3,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "reader_support.h"
 
 namespace caustic::postproc {

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <string>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/postproc/gcode_writer.h"
 #include "caustic/postproc/machine_units.h"
 #include "caustic/postproc/rml1_writer.h"

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <sstream>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/report/svg_plot.h"
 
 namespace caustic::report {

@@ -7,7 +7,7 @@
 #include <limits>
 #include <sstream>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::report {
 namespace {

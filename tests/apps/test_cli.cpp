@@ -5,9 +5,9 @@
 
 #include <fstream>
 
-#include "caustic/core/error.h"
-#include "caustic/core/mixture_io.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/mixture_io.h"
+#include "caustic/core/lens/surface.h"
 #include "cli/job_config.h"
 #include "cli/material_config.h"
 #include "cli/parse.h"

@@ -3,12 +3,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/error.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/metrics.h"
-#include "caustic/core/mixture_io.h"
-#include "caustic/core/photon_tracer.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/io/mixture_io.h"
+#include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/lens/surface.h"
 #include "cli/design_command.h"
 #include "cli/job_config.h"
 #include "test_support.h"

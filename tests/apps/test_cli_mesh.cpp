@@ -7,8 +7,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/mesh_export.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/io/mesh_export.h"
+#include "caustic/core/lens/surface.h"
 #include "test_support.h"
 
 namespace caustic {

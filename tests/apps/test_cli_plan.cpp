@@ -5,7 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/surface.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/planner/toolpath_io.h"
 #include "cli/plan_command.h"
 #include "test_support.h"

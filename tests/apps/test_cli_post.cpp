@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/surface.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"

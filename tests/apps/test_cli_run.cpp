@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 
-#include "caustic/core/error.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/lens/surface.h"
 #include "cli/run_command.h"
 #include "test_support.h"
 

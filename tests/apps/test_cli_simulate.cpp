@@ -10,12 +10,12 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/gaussian_mixture.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/metrics.h"
-#include "caustic/core/pfm.h"
-#include "caustic/core/surface.h"
-#include "caustic/core/target.h"
+#include "caustic/core/decomposition/gaussian_mixture.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/io/pfm.h"
+#include "caustic/core/lens/surface.h"
+#include "caustic/core/lens/target.h"
 #include "test_support.h"
 
 namespace caustic {

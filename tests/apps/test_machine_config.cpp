@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "cli/machine_config.h"
 #include "test_support.h"
 

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "caustic/core/image_io.h"
+#include "caustic/core/io/image_io.h"
 #include "test_support.h"
 
 namespace caustic {

@@ -3,7 +3,7 @@
 
 #include <fstream>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "cli/material_config.h"
 #include "cli/toml_reader.h"
 #include "test_support.h"

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <numeric>
 
-#include "caustic/core/assignment.h"
-#include "caustic/core/rng.h"
+#include "caustic/core/lens/assignment.h"
+#include "caustic/core/util/rng.h"
 
 using namespace caustic;
 

@@ -1,14 +1,14 @@
 // Files are written whole or not at all: the bytes and the streaming writer
 // leave the destination untouched and no temporary behind when they fail.
 
-#include "caustic/core/atomic_file.h"
+#include "caustic/core/io/atomic_file.h"
 
 #include <gtest/gtest.h>
 
 #include <ostream>
 #include <stdexcept>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "test_support.h"
 
 namespace caustic {

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "caustic/core/ccvt.h"
-#include "caustic/core/error.h"
-#include "caustic/core/point_grid.h"
-#include "caustic/core/rng.h"
+#include "caustic/core/decomposition/ccvt.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/decomposition/point_grid.h"
+#include "caustic/core/util/rng.h"
 
 namespace caustic {
 namespace {

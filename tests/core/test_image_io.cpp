@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "caustic/core/error.h"
-#include "caustic/core/image_io.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/image_io.h"
 #include "test_support.h"
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION

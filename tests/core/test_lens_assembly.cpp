@@ -2,11 +2,11 @@
 
 #include <numeric>
 
-#include "caustic/core/annealing.h"
-#include "caustic/core/error.h"
-#include "caustic/core/lens_assembly.h"
-#include "caustic/core/patch_grid.h"
-#include "caustic/core/rng.h"
+#include "caustic/core/lens/annealing.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/lens/lens_assembly.h"
+#include "caustic/core/lens/patch_grid.h"
+#include "caustic/core/util/rng.h"
 
 using namespace caustic;
 

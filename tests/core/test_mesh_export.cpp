@@ -5,7 +5,7 @@
 // the measured one (a known spike, an independent brute-force search), and
 // whose files OpenMesh reads back the same. Bad input writes nothing.
 
-#include "caustic/core/mesh_export.h"
+#include "caustic/core/io/mesh_export.h"
 
 #include <gtest/gtest.h>
 
@@ -16,7 +16,7 @@
 #include <numbers>
 #include <unordered_map>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "test_support.h"
 
 namespace caustic {

@@ -15,9 +15,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/error.h"
-#include "caustic/core/image.h"
-#include "caustic/core/metrics.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/util/image.h"
+#include "caustic/core/simulation/metrics.h"
 
 namespace caustic {
 namespace {

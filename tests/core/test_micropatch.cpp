@@ -8,10 +8,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "caustic/core/error.h"
-#include "caustic/core/gradient_integration.h"
-#include "caustic/core/micropatch.h"
-#include "caustic/core/rng.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/lens/gradient_integration.h"
+#include "caustic/core/lens/micropatch.h"
+#include "caustic/core/util/rng.h"
 
 namespace caustic {
 namespace {

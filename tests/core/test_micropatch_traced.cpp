@@ -8,8 +8,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "caustic/core/micropatch.h"
-#include "caustic/core/photon_tracer.h"
+#include "caustic/core/lens/micropatch.h"
+#include "caustic/core/simulation/photon_tracer.h"
 
 namespace caustic {
 namespace {

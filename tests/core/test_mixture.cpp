@@ -5,9 +5,9 @@
 
 #include <cmath>
 
-#include "caustic/core/error.h"
-#include "caustic/core/mixture_io.h"
-#include "caustic/core/mixture_render.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/mixture_io.h"
+#include "caustic/core/decomposition/mixture_render.h"
 #include "test_support.h"
 
 namespace caustic {

@@ -16,9 +16,9 @@
 
 #include <Eigen/LU>
 
-#include "caustic/core/error.h"
-#include "caustic/core/micropatch.h"
-#include "caustic/core/photon_tracer.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/lens/micropatch.h"
+#include "caustic/core/simulation/photon_tracer.h"
 
 namespace caustic {
 namespace {

@@ -10,12 +10,12 @@
 #include <cstring>
 #include <numbers>
 
-#include "caustic/core/decompose.h"
-#include "caustic/core/error.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/rng.h"
-#include "caustic/core/sampling.h"
-#include "caustic/core/sparse_em.h"
+#include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/util/rng.h"
+#include "caustic/core/decomposition/sampling.h"
+#include "caustic/core/decomposition/sparse_em.h"
 
 namespace caustic {
 namespace {

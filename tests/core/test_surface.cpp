@@ -7,9 +7,9 @@
 #include <bit>
 #include <cstring>
 
-#include "caustic/core/error.h"
-#include "caustic/core/pfm.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/io/pfm.h"
+#include "caustic/core/lens/surface.h"
 #include "test_support.h"
 
 namespace caustic {

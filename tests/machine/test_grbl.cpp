@@ -11,7 +11,7 @@
 #include <atomic>
 #include <cmath>
 
-#include "caustic/core/surface.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/machine/device_link.h"
 #include "caustic/machine/grbl_device.h"
 #include "caustic/machine/journal.h"

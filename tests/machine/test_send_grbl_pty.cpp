@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/surface.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/machine/journal.h"
 #include "caustic/machine/streamer.h"
 #include "caustic/machine/termios_transport.h"

@@ -9,7 +9,7 @@
 #include <atomic>
 #include <cmath>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/machine/device_link.h"
 #include "caustic/machine/journal.h"
 #include "caustic/machine/roland_device.h"

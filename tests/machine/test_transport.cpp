@@ -14,7 +14,7 @@
 #include <string>
 #include <thread>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/machine/port_lock.h"
 #include "caustic/machine/serial_transport.h"
 #include "caustic/machine/termios_transport.h"

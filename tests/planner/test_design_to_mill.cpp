@@ -5,12 +5,12 @@
 
 #include <cstdlib>
 
-#include "caustic/core/decompose.h"
-#include "caustic/core/image_io.h"
-#include "caustic/core/lens_assembly.h"
-#include "caustic/core/metrics.h"
-#include "caustic/core/mixture_render.h"
-#include "caustic/core/photon_tracer.h"
+#include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/lens/lens_assembly.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/decomposition/mixture_render.h"
+#include "caustic/core/simulation/photon_tracer.h"
 #include "test_support.h"
 #include "caustic/planner/plan.h"
 #include "cli/machine_config.h"

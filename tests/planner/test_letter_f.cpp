@@ -7,7 +7,7 @@
 
 #include <cmath>
 
-#include "caustic/core/image_io.h"
+#include "caustic/core/io/image_io.h"
 #include "caustic/planner/plan.h"
 
 using namespace caustic;

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/planner/cutter.h"
 #include "caustic/planner/machine.h"
 

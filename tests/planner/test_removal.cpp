@@ -3,7 +3,7 @@
 #include <cmath>
 #include <random>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/planner/compensate.h"
 #include "caustic/planner/frame.h"
 #include "caustic/planner/raster.h"

@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/planner/toolpath_io.h"
 #include "test_support.h"
 

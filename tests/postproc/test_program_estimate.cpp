@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/planner/estimate.h"
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_io.h"

@@ -6,7 +6,7 @@
 #include <random>
 #include <string>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/postproc/program_reader.h"
 #include "test_support.h"
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/postproc/gcode_writer.h"
 #include "caustic/postproc/program_reader.h"
 #include "caustic/postproc/rml1_writer.h"

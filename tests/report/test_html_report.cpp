@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/report/html_report.h"
 #include "caustic/report/surface_pictures.h"
 #include "caustic/report/svg_plot.h"

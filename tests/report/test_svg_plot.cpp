@@ -6,7 +6,7 @@
 #include <random>
 #include <sstream>
 
-#include "caustic/core/error.h"
+#include "caustic/core/util/error.h"
 #include "caustic/report/svg_plot.h"
 #include "report/xml_reader.h"
 

@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "caustic/core/surface.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/planner/heightmap.h"
 #include "caustic/planner/machine.h"
 #include "caustic/planner/stock.h"

@@ -5,8 +5,8 @@
 
 #include <optional>
 
-#include "caustic/core/progress.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/util/progress.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/planner/cutter.h"
 #include "caustic/planner/estimate.h"
 #include "caustic/planner/frame.h"

@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <string>
 
-#include "caustic/core/image.h"
-#include "caustic/core/surface.h"
+#include "caustic/core/util/image.h"
+#include "caustic/core/lens/surface.h"
 
 namespace caustic::report {
 

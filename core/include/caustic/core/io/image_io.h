@@ -1,0 +1,35 @@
+#pragma once
+// Reading pictures into linear luminance; writing PNGs.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "caustic/core/util/image.h"
+
+namespace caustic {
+
+struct ImageLoadOptions {
+    // Refuse images with more pixels than this, from the header, before
+    // allocating anything (a 10^5 x 10^5 header would otherwise ask for 40 GB).
+    std::int64_t max_pixels = 100'000'000;
+};
+
+// Loads a PNG (1-16 bit; grey, grey+alpha, palette, RGB, RGBA) or a JPEG and
+// decodes it to linear relative luminance in [0, 1]: the sRGB transfer function,
+// then Y = 0.2126 R + 0.7152 G + 0.0722 B. Alpha composites over black (a
+// transparent pixel sends no light). Throws InputError naming the file for a
+// missing, unreadable, truncated, zero-size or oversized image.
+Image loadLuminance(const std::filesystem::path& path, const ImageLoadOptions& options = {});
+
+// PNG encoders, in memory. Values are display-encoded in [0, 1] (clamped).
+std::string encodePngGrey8(const Image& display);
+std::string encodePngGrey16(const Image& display);
+std::string encodePngRgb8(const RgbImage& image);
+
+// Encode and write atomically.
+void writePngGrey8(const std::filesystem::path& path, const Image& display);
+void writePngGrey16(const std::filesystem::path& path, const Image& display);
+void writePngRgb8(const std::filesystem::path& path, const RgbImage& image);
+
+}  // namespace caustic
