@@ -12,6 +12,7 @@ endif()
 option(CAUSTIC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CAUSTIC_BUILD_TESTS "Build the tests" ON)
 option(CAUSTIC_BUILD_BENCH "Build the benchmarks" ON)
+option(CAUSTIC_WERROR "Treat warnings as errors (CI)" OFF)
 
 if(CAUSTIC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
@@ -20,6 +21,9 @@ if(CAUSTIC_SANITIZE)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(CAUSTIC_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 # Third-party packages, all from Debian 12's archive (see the Makefile's PACKAGES).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -17,10 +17,15 @@ PACKAGES := cmake make g++ pkg-config \
 BENCH_PACKAGES := libcgal-dev
 # Only for `make fuzz` (libFuzzer needs clang and its runtime, libclang_rt.fuzzer, from libclang-rt-14-dev).
 FUZZ_PACKAGES := clang libclang-rt-14-dev
+# Only for `make format` and `make format-check` (.clang-format).
+FORMAT_PACKAGES := clang-format
 # Only to regenerate test fixtures (tests/fixtures/make_*.py), not to run the tests.
 FIXTURE_PACKAGES := python3-skimage python3-numpy python3-scipy
 
 JOBS ?= 2
+# WERROR=ON turns warnings into errors: on by default in CI (CI=true), off
+# elsewhere, so that a newer compiler's new warning does not stop a build at home.
+WERROR ?= $(if $(filter true,$(CI)),ON,OFF)
 BUILD := build/release
 ASAN_BUILD := build/asan
 CAUSTIC := $(BUILD)/apps/caustic
@@ -28,7 +33,7 @@ DEMO_IMAGE := examples/camera.png
 DEMO_JOB := configs/jobs/paper.toml
 DEMO_OUT := out/camera-run
 
-.PHONY: demo demo-run test test-sanitize deps fixture-deps bench-deps fuzz-deps build bench fuzz fixtures clean
+.PHONY: demo demo-run test test-sanitize deps fixture-deps bench-deps fuzz-deps format-deps build bench fuzz format format-check fixtures clean
 
 define install_missing
 	@missing=""; for p in $(1); do \
@@ -54,9 +59,12 @@ bench-deps:
 fuzz-deps:
 	$(call install_missing,$(FUZZ_PACKAGES))
 
+format-deps:
+	$(call install_missing,$(FORMAT_PACKAGES))
+
 # The benchmarks are built only by `make bench` (CI time: see .ci/run).
 build: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DCAUSTIC_BUILD_BENCH=OFF
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DCAUSTIC_BUILD_BENCH=OFF -DCAUSTIC_WERROR=$(WERROR)
 	cmake --build $(BUILD) -j$(JOBS)
 
 demo: build
@@ -71,7 +79,7 @@ test: build
 
 # One configuration with AddressSanitizer and UndefinedBehaviorSanitizer (CI).
 test-sanitize: deps
-	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAUSTIC_SANITIZE=ON -DCAUSTIC_BUILD_BENCH=OFF \
+	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAUSTIC_SANITIZE=ON -DCAUSTIC_BUILD_BENCH=OFF -DCAUSTIC_WERROR=$(WERROR) \
 	  '-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG'
 	cmake --build $(ASAN_BUILD) -j$(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
@@ -83,23 +91,31 @@ bench: bench-deps build
 	$(BUILD)/bench/bench_decompose examples/camera.png
 	$(BUILD)/bench/bench_em_index examples/camera.png
 
-# libFuzzer targets for the two parsers (tests/fuzz/), built with clang under
-# ASan + UBSan in build/fuzz, each run for FUZZ_SECONDS from the seeds in
-# tests/fuzz/seeds/ (new inputs go to build/fuzz/corpus-*, never the source tree).
+# libFuzzer targets for the parsers (tests/fuzz/CMakeLists.txt, a project of its
+# own built with clang under ASan + UBSan in build/fuzz). Each fuzz_NAME runs for
+# FUZZ_SECONDS from the seeds in tests/fuzz/seeds/NAME (if any), with
+# tests/fuzz/NAME.dict (if any); new inputs go to build/fuzz/corpus-NAME, never
+# the source tree.
 FUZZ_BUILD := build/fuzz
 FUZZ_SECONDS ?= 30
-FUZZ_CXX := clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-	-Ipostproc/include -Iplanner/include -Icore/include
-FUZZ_SOURCES := postproc/src/program.cpp postproc/src/program_reader.cpp postproc/src/rml1_reader.cpp \
-	postproc/src/gcode_reader.cpp planner/src/machine.cpp
 fuzz: fuzz-deps
-	mkdir -p $(FUZZ_BUILD)/corpus-rml1 $(FUZZ_BUILD)/corpus-gcode
-	$(FUZZ_CXX) -Ipostproc/src tests/fuzz/fuzz_rml1_parser.cpp $(FUZZ_SOURCES) -o $(FUZZ_BUILD)/fuzz_rml1_parser
-	$(FUZZ_CXX) -Ipostproc/src tests/fuzz/fuzz_gcode_parser.cpp $(FUZZ_SOURCES) -o $(FUZZ_BUILD)/fuzz_gcode_parser
-	$(FUZZ_BUILD)/fuzz_rml1_parser -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -dict=tests/fuzz/rml1.dict -print_final_stats=1 \
-	  $(FUZZ_BUILD)/corpus-rml1 tests/fuzz/seeds/rml1
-	$(FUZZ_BUILD)/fuzz_gcode_parser -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -dict=tests/fuzz/gcode.dict -print_final_stats=1 \
-	  $(FUZZ_BUILD)/corpus-gcode tests/fuzz/seeds/gcode
+	cmake -S tests/fuzz -B $(FUZZ_BUILD) -DCMAKE_CXX_COMPILER=clang++
+	cmake --build $(FUZZ_BUILD) -j$(JOBS)
+	@set -e; for f in $(FUZZ_BUILD)/fuzz_*; do \
+	  name=$${f##*/fuzz_}; mkdir -p $(FUZZ_BUILD)/corpus-$$name; \
+	  dict=""; [ -f tests/fuzz/$$name.dict ] && dict="-dict=tests/fuzz/$$name.dict"; \
+	  seeds=""; [ -d tests/fuzz/seeds/$$name ] && seeds="tests/fuzz/seeds/$$name"; \
+	  echo "fuzz_$$name for $(FUZZ_SECONDS) s"; \
+	  $$f -max_total_time=$(FUZZ_SECONDS) -max_len=4096 $$dict -print_final_stats=1 \
+	    $(FUZZ_BUILD)/corpus-$$name $$seeds; \
+	done
+
+# The C++ sources in the project's style (.clang-format); format-check changes nothing.
+FORMAT_SOURCES = $$(git ls-files '*.cpp' '*.h')
+format: format-deps
+	clang-format -i $(FORMAT_SOURCES)
+format-check: format-deps
+	clang-format --dry-run --Werror $(FORMAT_SOURCES)
 
 fixtures: fixture-deps
 	/usr/bin/python3 tests/fixtures/make_metric_fixtures.py

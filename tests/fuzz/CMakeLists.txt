@@ -1,0 +1,34 @@
+# The parsers' libFuzzer targets (`make fuzz`), a project of its own so that only
+# the parsers are built with clang (libFuzzer needs it), under ASan + UBSan:
+#   cmake -S tests/fuzz -B build/fuzz -DCMAKE_CXX_COMPILER=clang++ && cmake --build build/fuzz
+# Each target is one fuzz_*.cpp beside this file plus the library sources it
+# parses with; a new parser adds one caustic_fuzzer() line.
+cmake_minimum_required(VERSION 3.25)
+project(caustic_fuzz LANGUAGES CXX)
+
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "the fuzz targets need clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+get_filename_component(ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+
+add_compile_options(-O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+add_link_options(-fsanitize=fuzzer,address,undefined)
+include_directories(${ROOT}/core/include ${ROOT}/planner/include ${ROOT}/postproc/include
+                    ${ROOT}/postproc/src ${ROOT}/machine/include ${ROOT}/apps ${ROOT}/pipeline/include)
+
+# The program parsers (RML-1, G-code) and what they read the machine with.
+add_library(fuzz_program_parsers STATIC
+  ${ROOT}/postproc/src/program.cpp ${ROOT}/postproc/src/program_reader.cpp
+  ${ROOT}/postproc/src/rml1_reader.cpp ${ROOT}/postproc/src/gcode_reader.cpp
+  ${ROOT}/planner/src/machine.cpp)
+
+# caustic_fuzzer(NAME LIBRARIES...): fuzz_NAME.cpp linked with LIBRARIES.
+function(caustic_fuzzer name)
+  add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
+  target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
+endfunction()
+
+caustic_fuzzer(rml1_parser fuzz_program_parsers)
+caustic_fuzzer(gcode_parser fuzz_program_parsers)
