@@ -23,8 +23,9 @@ FORMAT_PACKAGES := clang-format
 FIXTURE_PACKAGES := python3-skimage python3-numpy python3-scipy
 
 JOBS ?= 2
-# WERROR=ON turns warnings into errors: on by default in CI (CI=true), off
-# elsewhere, so that a newer compiler's new warning does not stop a build at home.
+# WERROR=ON turns warnings into errors in the Release build: on by default in CI (CI=true), off
+# elsewhere, so that a newer compiler's new warning does not stop a build at home. Not in the
+# sanitizer build, whose -O1 instrumented code GCC warns about differently: it is there for run-time faults.
 WERROR ?= $(if $(filter true,$(CI)),ON,OFF)
 BUILD := build/release
 ASAN_BUILD := build/asan
@@ -79,7 +80,7 @@ test: build
 
 # One configuration with AddressSanitizer and UndefinedBehaviorSanitizer (CI).
 test-sanitize: deps
-	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAUSTIC_SANITIZE=ON -DCAUSTIC_BUILD_BENCH=OFF -DCAUSTIC_WERROR=$(WERROR) \
+	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAUSTIC_SANITIZE=ON -DCAUSTIC_BUILD_BENCH=OFF \
 	  '-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG'
 	cmake --build $(ASAN_BUILD) -j$(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
