@@ -33,6 +33,7 @@ find_package(OpenMP REQUIRED)
 find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 # OpenMesh's own config (targets OpenMeshCore, OpenMeshTools), not CGAL's
 # FindOpenMesh module, which shadows it once CGAL is on the module path.
 find_package(OpenMesh REQUIRED CONFIG)

@@ -8,7 +8,7 @@ target_include_directories(caustic_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(caustic_core
   PUBLIC Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json
-  PRIVATE OpenMP::OpenMP_CXX PNG::PNG PkgConfig::FFTW3 OpenMeshCore)
+  PRIVATE OpenMP::OpenMP_CXX PNG::PNG PkgConfig::FFTW3 PkgConfig::FFTW3F OpenMeshCore)
 target_compile_definitions(caustic_core PUBLIC EIGEN_MPL2_ONLY)
 # No code here reads floating-point exception flags; without trapping math the
 # compiler may turn the EM's branch-free selects into vector code.

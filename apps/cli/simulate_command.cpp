@@ -12,7 +12,9 @@
 #include "caustic/core/io/image_io.h"
 #include "caustic/core/simulation/metrics.h"
 #include "caustic/core/io/pfm.h"
+#include "caustic/core/simulation/designed_spot.h"
 #include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/simulation/wave_optics.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/core/lens/target.h"
 #include "cli/progress_bar.h"
@@ -81,6 +83,119 @@ nlohmann::json accountingJson(const PhotonAccounting& a) {
             {"fresnel_reflected_power_mm2", a.fresnel_reflected_power}};
 }
 
+// The output files: the right kinds, and none of them an input's.
+void checkOutputs(const SimulateCommand& c) {
+    if (c.output.extension() != ".png")
+        throw InputError(c.output.string() + ": the caustic picture is written as PNG; name it *.png");
+    std::filesystem::path pfm_path = c.output;
+    pfm_path.replace_extension(".pfm");
+    if (c.metrics && c.metrics->extension() != ".json")
+        throw InputError(c.metrics->string() + ": metrics are written as JSON; name it *.json");
+    std::vector<std::filesystem::path> inputs = {c.surface, sidecarPath(c.surface), previewPath(c.surface)};
+    if (c.designed) inputs.insert(inputs.end(), {*c.designed, sidecarPath(*c.designed), previewPath(*c.designed)});
+    for (const auto& out : {c.output, pfm_path})
+        for (const auto& in : inputs)
+            if (samePath(out, in)) throw InputError(out.string() + ": would overwrite an input surface's files");
+    if (c.metrics)
+        for (const auto& other : {sidecarPath(c.surface), c.output, pfm_path})
+            if (samePath(*c.metrics, other))
+                throw InputError(c.metrics->string() + ": would overwrite another file of this run or the surface's sidecar");
+}
+
+// --wave: the window carried to the wall by scalar wave optics, on the
+// designed surface's wall (where its rays land, or --wall-mm), and the light
+// kept in the designed surface's 99 % spot.
+void runWave(const SimulateCommand& c) {
+    std::filesystem::path pfm_path = c.output;
+    pfm_path.replace_extension(".pfm");
+    if (c.window_mm.size() != 4)
+        throw InputError("--window-mm takes X0,Y0,X1,Y1 (four numbers), got " + std::to_string(c.window_mm.size()));
+    if (!std::all_of(c.window_mm.begin(), c.window_mm.end(), [](double v) { return std::isfinite(v); }) ||
+        !(c.window_mm[2] > c.window_mm[0]) || !(c.window_mm[3] > c.window_mm[1]))
+        throw InputError("--window-mm must be X0,Y0,X1,Y1 with X1 > X0 and Y1 > Y0");
+    if (!(c.wave_pitch_um >= 0.0) || !std::isfinite(c.wave_pitch_um))
+        throw InputError("--wave-pitch-um must be 0 (automatic) or a positive number of um, got " + str(c.wave_pitch_um));
+    if (c.distance_mm && (!(*c.distance_mm > 0.0) || !std::isfinite(*c.distance_mm)))
+        throw InputError("--distance-mm must be a positive number of mm, got " + str(*c.distance_mm));
+    if (!c.light_mm.empty()) throw InputError("--wave lights the window with collimated light; drop --light-mm");
+    if (c.fresnel) throw InputError("--wave has no Fresnel transmittance; drop --fresnel");
+    if (!c.wall_mm.empty() && c.wall_mm.size() != 4)
+        throw InputError("--wall-mm takes X0,Y0,X1,Y1 (four numbers), got " + std::to_string(c.wall_mm.size()));
+    if (c.normals != "smooth" && c.normals != "bilinear")
+        throw InputError("--normals must be smooth or bilinear, got '" + c.normals + "'");
+
+    const Surface surface = readSurface(c.surface);
+    const std::optional<Surface> designed = c.designed ? std::optional<Surface>(readSurface(*c.designed)) : std::nullopt;
+    WaveOptions o;
+    o.window_origin_mm = Eigen::Vector2d(c.window_mm[0], c.window_mm[1]);
+    o.window_size_mm = Eigen::Vector2d(c.window_mm[2] - c.window_mm[0], c.window_mm[3] - c.window_mm[1]);
+    o.wavelengths_nm = c.wavelengths_nm;
+    o.pitch_mm = c.wave_pitch_um * 1e-3;
+    o.normals = parseSurfaceNormals(c.normals);
+    if (c.distance_mm) o.distance_mm = *c.distance_mm;
+    if (!c.wall_mm.empty()) o.wall = rectangleGrid(c.wall_mm, c.pixel_mm);
+    else o.wall.pixel_mm = c.pixel_mm;
+
+    // The designed surface first: its wall is the one both are shown on.
+    std::optional<WaveResult> reference;
+    if (designed) {
+        reference = propagateWave(*designed, o);
+        o.wall = reference->wall;
+    }
+    const WaveResult r = propagateWave(surface, o);
+    const Image& spot_source = reference ? reference->irradiance : r.irradiance;
+    const std::vector<std::uint8_t> spot = designedSpot(spot_source);
+    const double kept = lightKept(r.irradiance, spot, r.wall.pixel_mm, r.window_power_mm2);
+    const double designed_kept =
+        reference ? lightKept(reference->irradiance, spot, r.wall.pixel_mm, r.window_power_mm2) : kept;
+    if (r.aliased_share > 0.0)
+        spdlog::warn("the sample pitch ({:.3g} um) is coarser than the {:.3g} um that carries every slope of the window: "
+                     "{:.2f}% of its light is dropped (it would land outside the computed window), not kept",
+                     r.pitch_mm * 1e3, r.required_pitch_mm * 1e3, 100.0 * r.aliased_share);
+
+    const Image display = encodeForDisplay(r.irradiance, displayWhite(spot_source));
+    const std::string png = encodePngGrey8(viewerFromWall(display, surface.reflective));
+    const std::string pfm = encodePfm(toFloatMap(viewerFromWall(r.irradiance, surface.reflective)));
+    std::string metrics_text;
+    if (c.metrics) {
+        nlohmann::json j;
+        j["surface"] = c.surface.string();
+        if (c.designed) j["designed"] = c.designed->string();
+        j["output"] = c.output.string();
+        j["irradiance"] = pfm_path.string();
+        j["mode"] = "wave";
+        j["window_mm"] = c.window_mm;
+        j["wavelengths_nm"] = c.wavelengths_nm;
+        j["distance_mm"] = r.distance_mm;
+        j["normals"] = toString(o.normals);
+        j["pitch_um"] = r.pitch_mm * 1e3;
+        j["required_pitch_um"] = r.required_pitch_mm * 1e3;
+        j["samples"] = {r.samples_x, r.samples_y};
+        j["transform"] = {r.fft_x, r.fft_y};
+        j["aliased_share"] = r.aliased_share;
+        j["window_power_mm2"] = r.window_power_mm2;
+        j["on_wall_power_mm2"] = r.on_wall_power_mm2;
+        j["wall"] = {{"origin_mm", {r.wall.origin_mm.x(), r.wall.origin_mm.y()}},
+                     {"pixel_mm", r.wall.pixel_mm},
+                     {"nx", r.wall.nx},
+                     {"ny", r.wall.ny}};
+        j["light_kept"] = kept;
+        j["designed_light_kept"] = designed_kept;
+        j["timing_s"] = {{"wave", r.seconds + (reference ? reference->seconds : 0.0)}};
+        metrics_text = j.dump(2) + "\n";
+    }
+    writeFileAtomically(pfm_path, pfm);
+    writeFileAtomically(c.output, png);
+    if (c.metrics) writeFileAtomically(*c.metrics, metrics_text);
+    spdlog::info("wave optics over {:.3g} x {:.3g} mm at {:.3g} um ({} x {} samples, transform {} x {}), {} wavelengths, "
+                 "{:.2f} s: {:.2f}% of the light on the wall grid",
+                 o.window_size_mm.x(), o.window_size_mm.y(), r.pitch_mm * 1e3, r.samples_x, r.samples_y, r.fft_x,
+                 r.fft_y, o.wavelengths_nm.size(), r.seconds, 100.0 * r.on_wall_power_mm2 / r.window_power_mm2);
+    spdlog::info("light kept in the designed spot: {:.3f}{}", kept,
+                 reference ? fmt::format(" (the designed surface: {:.3f})", designed_kept) : std::string());
+    spdlog::info("wrote {}, {}{}", c.output.string(), pfm_path.string(), c.metrics ? ", " + c.metrics->string() : "");
+}
+
 }  // namespace
 
 void addSimulateCommand(CLI::App& app, SimulateCommand& c, bool& selected) {
@@ -110,22 +225,46 @@ void addSimulateCommand(CLI::App& app, SimulateCommand& c, bool& selected) {
     sub->add_option("--metrics", c.metrics, "Metrics JSON to write (PSNR, SSIM and flux inside with --target; the photon accounting)");
     target->excludes(pixel);
     target->excludes(wall);
+    CLI::Option* source_deg = sub->add_option(
+        "--source-deg", c.source_deg, "Light source's angular diameter, degrees (the sun: 0.53; default 0: a point)");
+    CLI::Option* source_size =
+        sub->add_option("--source-size-mm", c.source_size_mm, "Light source's diameter, mm (with --source-distance-mm)");
+    CLI::Option* source_distance = sub->add_option("--source-distance-mm", c.source_distance_mm,
+                                                   "Light source's distance from the lens, mm (with --source-size-mm)");
+    source_size->needs(source_distance);
+    source_distance->needs(source_size);
+    source_deg->excludes(source_size);
+    CLI::Option* wave = sub->add_flag(
+        "--wave", c.wave,
+        "Scalar wave optics over --window-mm instead of photons (collimated white light; writes the wall picture and "
+        "the light kept in the designed spot)");
+    CLI::Option* window =
+        sub->add_option("--window-mm", c.window_mm, "With --wave: the window of the lens X0,Y0,X1,Y1 in mm")
+            ->delimiter(',')
+            ->expected(4)
+            ->needs(wave);
+    wave->needs(window);
+    sub->add_option("--wavelengths-nm", c.wavelengths_nm, "With --wave: wavelengths, nm (default 450,500,550,600,650)")
+        ->delimiter(',')
+        ->needs(wave);
+    sub->add_option("--wave-pitch-um", c.wave_pitch_um,
+                    "With --wave: sample pitch on the lens, um (default 0: the coarsest that carries every slope)")
+        ->needs(wave);
+    sub->add_option("--designed", c.designed,
+                    "With --wave: the designed surface (PFM) whose 99 % spot the light is kept in (default: this one)")
+        ->needs(wave);
+    wave->excludes(target);
+    wave->excludes(source_deg);
+    wave->excludes(source_size);
     sub->callback([&selected] { selected = true; });
 }
 
 void runSimulate(const SimulateCommand& c, bool show_progress) {
     // Everything is checked before anything is traced or written.
-    if (c.output.extension() != ".png")
-        throw InputError(c.output.string() + ": the caustic picture is written as PNG; name it *.png");
+    checkOutputs(c);
+    if (c.wave) return runWave(c);
     std::filesystem::path pfm_path = c.output;
     pfm_path.replace_extension(".pfm");
-    if (c.metrics && c.metrics->extension() != ".json")
-        throw InputError(c.metrics->string() + ": metrics are written as JSON; name it *.json");
-    for (const auto& out : {c.output, pfm_path})
-        for (const auto& in : {c.surface, sidecarPath(c.surface), previewPath(c.surface)})
-            if (samePath(out, in)) throw InputError(out.string() + ": would overwrite the input surface's files");
-    if (c.metrics && (samePath(*c.metrics, sidecarPath(c.surface)) || samePath(*c.metrics, c.output)))
-        throw InputError(c.metrics->string() + ": would overwrite another file of this run or the surface's sidecar");
     if (c.distance_mm && (!(*c.distance_mm > 0.0) || !std::isfinite(*c.distance_mm)))
         throw InputError("--distance-mm must be a positive number of mm, got " + str(*c.distance_mm));
     if (!c.light_mm.empty() && c.light_mm.size() != 3)
@@ -142,6 +281,8 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
     o.fresnel = c.fresnel;
     o.normals = parseSurfaceNormals(c.normals);
     if (c.distance_mm) o.distance_mm = *c.distance_mm;
+    if (c.source_deg) o.source_deg = *c.source_deg;
+    if (c.source_size_mm) o.source_deg = sourceAngularDiameterDeg(*c.source_size_mm, c.source_distance_mm.value_or(0.0));
     if (!c.light_mm.empty()) {
         o.point_light = true;
         o.light_mm = Eigen::Vector3d(c.light_mm[0], c.light_mm[1], c.light_mm[2]);
@@ -204,6 +345,7 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
         j["reflective"] = surface.reflective;
         if (o.point_light) j["light"] = {{"type", "point"}, {"position_mm", {o.light_mm.x(), o.light_mm.y(), o.light_mm.z()}}};
         else j["light"] = {{"type", "collimated"}};
+        j["light"]["source_deg"] = o.source_deg;
         j["wall"] = {{"origin_mm", {r.wall.origin_mm.x(), r.wall.origin_mm.y()}},
                      {"pixel_mm", r.wall.pixel_mm},
                      {"nx", r.wall.nx},

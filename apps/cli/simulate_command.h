@@ -1,7 +1,9 @@
 #pragma once
 // `caustic simulate SURFACE.pfm -o caustic.png`: trace photons through the lens
 // (or off the mirror) onto the wall; the picture, the linear irradiance beside
-// it (caustic.pfm) and, on request, metrics against a target.
+// it (caustic.pfm) and, on request, metrics against a target. With --wave, scalar
+// wave optics over a window of the lens instead (wave_optics.h), and the light
+// kept in the designed spot.
 
 #include <cstdint>
 #include <filesystem>
@@ -27,6 +29,16 @@ struct SimulateCommand {
     std::optional<std::filesystem::path> target;    // picture laid on the wall, centred under the lens
     std::optional<double> target_width_mm;          // default: the lens's width
     std::optional<std::filesystem::path> metrics;   // JSON
+    // A light source with a size: its angular diameter, or its size and distance.
+    std::optional<double> source_deg;
+    std::optional<double> source_size_mm;
+    std::optional<double> source_distance_mm;
+    // Wave optics over a window instead of photons (wave_optics.h).
+    bool wave = false;
+    std::vector<double> window_mm;                  // x0, y0, x1, y1 on the lens
+    std::vector<double> wavelengths_nm = {450.0, 500.0, 550.0, 600.0, 650.0};
+    double wave_pitch_um = 0.0;                     // 0: automatic
+    std::optional<std::filesystem::path> designed;  // the designed surface whose spot the light is kept in
 };
 
 void addSimulateCommand(CLI::App& app, SimulateCommand& command, bool& selected);

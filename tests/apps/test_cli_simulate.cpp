@@ -145,6 +145,55 @@ TEST_F(CliSimulatePatch, BilinearNormalsSeedsAndDeterminism) {
     EXPECT_LT((matrix(j["landing"]["cov_mm2"]) - cov).norm() / cov.norm(), 0.03);
 }
 
+// --wave: the patch's window carried to the wall by wave optics keeps 0.99 of
+// the light that reaches the wall in its own spot, at a pitch that carries all
+// its slopes; against it as the designed surface, a copy 20 um thicker
+// (a constant delay: the same light) keeps the same.
+TEST_F(CliSimulatePatch, WaveOpticsKeepsThePatchsLightInItsSpot) {
+    const std::string wave = "--wave --window-mm -1.4,-1.4,1.4,1.4 --wavelengths-nm 500,600";
+    const auto r = simulate("wave", wave);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = readJson(out("wave.json"));
+    EXPECT_EQ(j["mode"], "wave");
+    EXPECT_EQ(j["aliased_share"].get<double>(), 0.0);
+    EXPECT_LE(j["pitch_um"].get<double>(), j["required_pitch_um"].get<double>());
+    const double on_wall = j["on_wall_power_mm2"].get<double>() / j["window_power_mm2"].get<double>();
+    EXPECT_GT(on_wall, 0.97);
+    EXPECT_NEAR(j["light_kept"].get<double>(), 0.99 * on_wall, 0.003);
+    const FloatMap pfm = readPfm(out("wave.pfm"));
+    EXPECT_NEAR(sumOf(pfm) * 0.01, j["on_wall_power_mm2"].get<double>(), 1e-3);
+
+    Surface thicker = readSurface(*dir_ / "p.pfm");
+    for (float& t : thicker.thickness_mm) t += 0.02f;
+    writeSurface(*dir_ / "thicker.pfm", thicker);
+    const auto d = simulate("thicker", wave + " --designed " + quoted(*dir_ / "thicker.pfm"));
+    ASSERT_EQ(d.exit_code, 0) << d.err;
+    const nlohmann::json k = readJson(out("thicker.json"));
+    EXPECT_NEAR(k["light_kept"].get<double>(), j["light_kept"].get<double>(), 0.002);
+    EXPECT_NEAR(k["designed_light_kept"].get<double>(), j["light_kept"].get<double>(), 0.002);
+}
+
+// --source-deg 0.53: the sun widens the kernel by its disc (rho^2 / 4 on each
+// variance, rho = 250 tan 0.265 deg), less what the patch's focusing takes
+// back through its 3 mm of glass (about 5 % in x, where it magnifies 2.6
+// times, 2 % in y: test_light_source.cpp), and keeps its mean; a lamp given by
+// size and distance gets its angle.
+TEST_F(CliSimulatePatch, SunlightWidensTheKernelByTheSunsDisc) {
+    ASSERT_EQ(simulate("collimated", "").exit_code, 0);
+    const auto r = simulate("sun", "--source-deg 0.53");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json a = readJson(out("collimated.json")), b = readJson(out("sun.json"));
+    const double rho = 250.0 * std::tan(0.265 * M_PI / 180.0);
+    const Eigen::Matrix2d grown = matrix(b["landing"]["cov_mm2"]) - matrix(a["landing"]["cov_mm2"]);
+    EXPECT_NEAR(grown(0, 0), 0.95 * rho * rho / 4, 0.03 * rho * rho / 4);
+    EXPECT_NEAR(grown(1, 1), 0.98 * rho * rho / 4, 0.03 * rho * rho / 4);
+    EXPECT_NEAR(b["landing"]["mean_mm"][0].get<double>(), a["landing"]["mean_mm"][0].get<double>(), 0.01);
+    EXPECT_NEAR(b["landing"]["mean_mm"][1].get<double>(), a["landing"]["mean_mm"][1].get<double>(), 0.01);
+    EXPECT_EQ(b["light"]["source_deg"].get<double>(), 0.53);
+    ASSERT_EQ(simulate("lamp", "--source-size-mm 20 --source-distance-mm 2000").exit_code, 0);
+    EXPECT_NEAR(readJson(out("lamp.json"))["light"]["source_deg"].get<double>(), 0.573, 0.001);
+}
+
 // A flat slab under a target: the light lands uniformly on the footprint,
 // which the square picture covers exactly, so all of it is inside; the metrics
 // in the JSON are those of the written irradiance against the picture.
@@ -241,6 +290,13 @@ TEST_F(CliSimulateBadInput, TheOptions) {
     expectRefused("slab.pfm", "--wall-mm 0,0,1,1 --pixel-mm 0", "--pixel-mm");
     expectRefused("slab.pfm", "--target " + quoted(dir / "missing.png"), "missing.png");
     expectRefused("slab.pfm", "--normals cubic", "--normals");
+    expectRefused("slab.pfm", "--source-deg 40", "30 degrees");
+    expectRefused("slab.pfm", "--source-size-mm 5", "source-distance-mm");
+    expectRefused("slab.pfm", "--wave", "window-mm");
+    expectRefused("slab.pfm", "--wave --window-mm 0,0,9,9", "footprint");
+    expectRefused("slab.pfm", "--wave --window-mm 0,0,1,1 --wave-pitch-um -1", "--wave-pitch-um");
+    expectRefused("slab.pfm", "--wave --window-mm 0,0,1,1 --light-mm 0,0,100", "collimated");
+    expectRefused("slab.pfm", "--wave --window-mm 0,0,1,1 --designed " + quoted(dir / "missing.pfm"), "missing");
 }
 
 TEST_F(CliSimulateBadInput, TheOutputs) {

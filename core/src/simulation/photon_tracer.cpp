@@ -1,5 +1,7 @@
 #include "caustic/core/simulation/photon_tracer.h"
 
+#include <Eigen/Geometry>
+
 #include <omp.h>
 
 #include <algorithm>
@@ -9,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <vector>
 
@@ -170,7 +173,9 @@ double smoothSlopeFactor() {
     return 1.01 * slope * across;
 }
 
-Field makeField(const Surface& s, SurfaceNormals normals) {
+// The field's geometry alone, without the scan for the bounds (which only the
+// tracer's intersection needs).
+Field fieldGeometry(const Surface& s, SurfaceNormals normals) {
     Field f;
     f.t = s.thickness_mm.data();
     f.smooth = normals == SurfaceNormals::smooth;
@@ -186,6 +191,11 @@ Field makeField(const Surface& s, SurfaceNormals normals) {
     f.inv_p = 1.0 / s.pixel_mm;
     f.x1 = f.ox + s.widthMm();
     f.y1 = f.oy + s.heightMm();
+    return f;
+}
+
+Field makeField(const Surface& s, SurfaceNormals normals) {
+    Field f = fieldGeometry(s, normals);
     // The largest sample and sample-to-sample steps. Floats >= 0 order as
     // their bit patterns do, which makes the maxima integer reductions that
     // vectorise; the steps, rounded to float, are grown by far more than the
@@ -290,6 +300,8 @@ struct Job {
     double emit_x = 0, emit_y = 0;  // lower-left corner of the strata
     double stratum_w = 0, stratum_h = 0;
     std::uint64_t seed = 0;
+    bool spread = false;           // a source with a size: each photon's direction drawn over its disc
+    double one_minus_cos = 0.0;    // 1 - cos(the source's angular radius)
 };
 
 // Outcome of one photon's flight.
@@ -447,6 +459,8 @@ struct Batch {
     alignas(64) double ly[kBatch];
     alignas(64) double power[kBatch];      // power left at the end
     alignas(64) double reflected[kBatch];  // power lost to Fresnel reflections
+    alignas(64) double u1[kBatch];  // the source's draws (a source with a size)
+    alignas(64) double u2[kBatch];
     alignas(64) std::int64_t bin[kBatch];
 };
 
@@ -567,13 +581,32 @@ __attribute__((target_clones("avx2", "default"))) void reflectCollimated(const J
     }
 }
 
-// A point light: aim at (x, y, 0), refract into the glass (or go straight on to
-// the mirror), find the milled face, leave.
-[[gnu::always_inline]] inline Flight flyPoint(const Job& job, double x, double y) {
-    Eigen::Vector3d d(x - job.light.x(), y - job.light.y(), -job.light.z());
-    const double r = d.norm();
-    d /= r;
-    const double start = job.photon_area * job.light_norm / (r * r * r);
+// Unit d turned by the polar angle whose cosine is 1 - u1 (1 - cos a), about
+// the azimuth 2 pi u2: uniform in solid angle over the cone of half-angle a.
+[[gnu::always_inline]] inline Eigen::Vector3d spread(const Eigen::Vector3d& d, double one_minus_cos, double u1,
+                                                     double u2) {
+    const double drop = u1 * one_minus_cos;  // 1 - cos(theta), exact for tiny angles
+    const double sin_t = std::sqrt(std::max(0.0, drop * (2.0 - drop)));
+    const Eigen::Vector3d e1 =
+        (std::abs(d.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(d).normalized();
+    const Eigen::Vector3d e2 = d.cross(e1);
+    const double phi = 2.0 * std::numbers::pi * u2;
+    return (1.0 - drop) * d + sin_t * (std::cos(phi) * e1 + std::sin(phi) * e2);
+}
+
+// A point light (or, with a source size, any light): aim at (x, y, 0), turn by
+// the source's draw (u1, u2), refract into the glass (or go straight on to the
+// mirror), find the milled face, leave.
+[[gnu::always_inline]] inline Flight flyPoint(const Job& job, double x, double y, double u1, double u2) {
+    Eigen::Vector3d d(0.0, 0.0, -1.0);
+    double start = job.photon_area;
+    if (job.point) {
+        d = Eigen::Vector3d(x - job.light.x(), y - job.light.y(), -job.light.z());
+        const double r = d.norm();
+        d /= r;
+        start = job.photon_area * job.light_norm / (r * r * r);
+    }
+    if (job.spread) d = spread(d, job.one_minus_cos, u1, u2);
     double power = start, reflected = 0.0;
     if (!job.reflective) {
         const double cos_i = -d.z();
@@ -595,7 +628,7 @@ __attribute__((target_clones("avx2", "default"))) void reflectCollimated(const J
 // arithmetic (inlined all the way down) gets AVX where there is some.
 __attribute__((target_clones("avx2", "default"))) void flyPoints(const Job& job, int n, Batch& b) {
     for (int i = 0; i < n; ++i) {
-        const Flight fl = flyPoint(job, b.x[i], b.y[i]);
+        const Flight fl = flyPoint(job, b.x[i], b.y[i], b.u1[i], b.u2[i]);
         b.lx[i] = fl.x;
         b.ly[i] = fl.y;
         b.power[i] = fl.power;
@@ -661,6 +694,9 @@ void account(const Job& job, int n, const Batch& b, Worker& worker, Accumulators
 
 void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& acc) {
     Rng rng(job.seed, static_cast<std::uint64_t>(row));
+    // The source's draws from a stream of their own: the photons start where
+    // they would from a point source.
+    Rng source_rng(job.seed, static_cast<std::uint64_t>(row) | (std::uint64_t{1} << 63));
     const Field& f = job.field;
     Batch& b = worker.batch;
     const double y0 = job.emit_y + static_cast<double>(row) * job.stratum_h;
@@ -670,7 +706,12 @@ void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& ac
             b.x[i] = job.emit_x + (static_cast<double>(col0 + i) + rng.uniform()) * job.stratum_w;
             b.y[i] = y0 + rng.uniform() * job.stratum_h;
         }
-        if (job.point) {
+        if (job.spread)
+            for (int i = 0; i < n; ++i) {
+                b.u1[i] = source_rng.uniform();
+                b.u2[i] = source_rng.uniform();
+            }
+        if (job.point || job.spread) {
             flyPoints(job, n, b);
         } else {
             if (f.smooth) lookUpSmooth(f, n, b);
@@ -688,6 +729,24 @@ void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& ac
 }
 
 }  // namespace
+
+double sourceAngularDiameterDeg(double size_mm, double distance_mm) {
+    if (!(size_mm >= 0.0) || !std::isfinite(size_mm) || !(distance_mm > 0.0) || !std::isfinite(distance_mm))
+        throw InputError("light source needs a size >= 0 and a distance > 0 in mm, got " + str(size_mm) + " and " +
+                         str(distance_mm));
+    return 2.0 * std::atan(0.5 * size_mm / distance_mm) * 180.0 / std::numbers::pi;
+}
+
+void sampleTracedFaceRow(const Surface& s, SurfaceNormals normals, double y_mm, double x0_mm, double pitch_mm, int n,
+                         double* t_mm, double* gx, double* gy) {
+    const Field f = fieldGeometry(s, normals);
+    for (int k = 0; k < n; ++k) {
+        const Field::Value v = f.at(x0_mm + k * pitch_mm, y_mm);
+        t_mm[k] = v.t;
+        gx[k] = v.gx;
+        gy[k] = v.gy;
+    }
+}
 
 const char* toString(SurfaceNormals normals) {
     switch (normals) {
@@ -754,6 +813,8 @@ void checkTrace(const Surface& s, const TraceOptions& o, const double* thickest_
             throw InputError("distance to the wall (" + str(d) + " mm) must exceed the lens's thickness (" +
                              str(thickest) + " mm)");
     }
+    if (!(o.source_deg >= 0.0 && o.source_deg <= 30.0))
+        throw InputError("light source's angular diameter must be between 0 and 30 degrees, got " + str(o.source_deg));
     if (!(o.emission_margin_mm >= 0.0) || !std::isfinite(o.emission_margin_mm))
         throw InputError("emission margin must be a finite number of mm >= 0, got " + str(o.emission_margin_mm));
     if (o.point_light) {
@@ -801,6 +862,11 @@ TraceResult tracePhotons(const Surface& surface, const TraceOptions& o, const Pr
     job.point = o.point_light;
     job.fresnel = o.fresnel && !surface.reflective;  // a coated mirror reflects it all
     job.light = o.light_mm;
+    job.spread = o.source_deg > 0.0;
+    {
+        const double half = 0.5 * o.source_deg * std::numbers::pi / 180.0;
+        job.one_minus_cos = 2.0 * std::sin(0.5 * half) * std::sin(0.5 * half);
+    }
     const double width = surface.widthMm(), height = surface.heightMm();
     job.ref_x = f.ox + 0.5 * width;
     job.ref_y = f.oy + 0.5 * height;

@@ -83,7 +83,21 @@ struct TraceOptions {
     double emission_margin_mm = 0.0;
     WallGrid wall;                      // nx = ny = 0: footprintWallGrid(surface, wall.pixel_mm)
     SurfaceNormals normals = SurfaceNormals::smooth;
+    // The light source's angular diameter as seen from the lens, in degrees
+    // (the sun: 0.53; a lamp or a projector: sourceAngularDiameterDeg). 0: a
+    // point (collimated light, or the point light's point). Each photon's
+    // direction is turned from the central one (-z, or from the point light's
+    // centre) by a draw uniform in solid angle over the source's disc, from a
+    // stream of its own, so the photons start where they would without it.
+    // The photon then refracts at the flat face and meets the milled face as
+    // a point light's photon does. 0 leaves the trace exactly as it was.
+    double source_deg = 0.0;
 };
+
+// The angular diameter (degrees) of a source `size_mm` across seen from
+// `distance_mm`: 2 atan(size / (2 distance)). Throws InputError unless both are
+// finite, the size >= 0 and the distance > 0.
+double sourceAngularDiameterDeg(double size_mm, double distance_mm);
 
 // "bilinear" or "smooth"; parseSurfaceNormals throws InputError for anything else.
 const char* toString(SurfaceNormals normals);
@@ -127,13 +141,21 @@ struct TraceResult {
 // rejects, photons < 1, a distance that is not finite and positive or does not
 // clear the lens (a lens's wall must lie below its thickest point), a point
 // light that is not finite or not above the flat face, a negative or
-// non-finite emission margin, or a bad wall grid.
+// non-finite emission margin, a source diameter outside [0, 30] degrees, or a
+// bad wall grid.
 void validate(const Surface& surface, const TraceOptions& options);
 
 // Traces and splats (bilinearly, weights clamped at the grid's edges so that
 // every photon landing inside the grid keeps all its power there). `progress`
 // may be empty; it is called from the calling thread.
 TraceResult tracePhotons(const Surface& surface, const TraceOptions& options, const Progress& progress = {});
+
+// The milled face exactly as tracePhotons reads it (`normals`, the edge cells
+// continued to the footprint's edge): T and its gradient at the n points
+// (x0 + k pitch, y), k < n, which should lie on the footprint (points beyond it
+// read its edge). Cheap: no scan of the surface.
+void sampleTracedFaceRow(const Surface& surface, SurfaceNormals normals, double y_mm, double x0_mm, double pitch_mm,
+                         int n, double* t_mm, double* gx, double* gy);
 
 // Unpolarised Fresnel transmittance (mean of s and p) for a ray crossing from
 // index n1 to n2 with cosines cos_i (incidence) and cos_t (refraction).
