@@ -45,6 +45,8 @@ foreach(module planner postproc machine report)
     add_subdirectory(${module})
   endif()
 endforeach()
+# The stages of a job, on all the modules; apps/ calls it.
+add_subdirectory(pipeline)
 add_subdirectory(apps)
 
 if(CAUSTIC_BUILD_TESTS)

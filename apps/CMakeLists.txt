@@ -1,18 +1,12 @@
 # apps: the `caustic` command. The subcommands live in a library so the tests
 # can reach the config loading and run commands in-process.
 find_package(CLI11 REQUIRED CONFIG)
-find_package(tomlplusplus REQUIRED CONFIG)
 
 file(GLOB CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_library(caustic_cli STATIC ${CLI_SOURCES})
 add_library(caustic::cli ALIAS caustic_cli)
 target_include_directories(caustic_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(caustic_cli PUBLIC caustic::core CLI11::CLI11 tomlplusplus::tomlplusplus)
-foreach(module planner postproc machine report)
-  if(TARGET caustic_${module})
-    target_link_libraries(caustic_cli PUBLIC caustic::${module})
-  endif()
-endforeach()
+target_link_libraries(caustic_cli PUBLIC caustic::pipeline CLI11::CLI11)
 
 add_executable(caustic main.cpp)
 target_link_libraries(caustic PRIVATE caustic::cli)

@@ -4,7 +4,7 @@ include(GoogleTest)
 # One test binary for all modules; each file is named after the concept it tests.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 add_executable(caustic_tests ${TEST_SOURCES})
-target_link_libraries(caustic_tests PRIVATE caustic::core caustic::cli GTest::gtest_main GTest::gmock
+target_link_libraries(caustic_tests PRIVATE caustic::core caustic::pipeline caustic::cli GTest::gtest_main GTest::gmock
                                             OpenMP::OpenMP_CXX PNG::PNG)
 target_include_directories(caustic_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(caustic_tests PRIVATE

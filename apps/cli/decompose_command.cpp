@@ -8,7 +8,7 @@
 #include "caustic/core/simulation/metrics.h"
 #include "caustic/core/io/mixture_io.h"
 #include "caustic/core/decomposition/mixture_render.h"
-#include "cli/job_config.h"
+#include "caustic/pipeline/config/job_config.h"
 #include "cli/progress_bar.h"
 
 namespace caustic::cli {
@@ -37,9 +37,9 @@ void runDecompose(const DecomposeCommand& c, bool show_progress) {
     DecomposeOptions options;
     bool reflective = false;  // a mirror's job: the picture is laid mirrored (target.h)
     if (c.job) {
-        applyJobFile(*c.job, options);
-        DesignJob job;
-        readJobFile(*c.job, job);
+        pipeline::applyJobFile(*c.job, options);
+        pipeline::DesignJob job;
+        pipeline::readJobFile(*c.job, job);
         reflective = job.assembly.optics.reflective;
     }
     if (c.gaussians) options.gaussians = *c.gaussians;

@@ -11,7 +11,8 @@
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
-#include "cli/machine_config.h"
+#include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/mill.h"
 
 namespace caustic::cli {
 namespace {
@@ -45,7 +46,7 @@ void addEstimateCommand(CLI::App& app, EstimateCommand& c, bool& selected) {
 }
 
 void runEstimate(const EstimateCommand& c) {
-    const planner::Machine machine = c.machine ? readMachine(*c.machine) : planner::Machine{};
+    const planner::Machine machine = c.machine ? pipeline::readMachine(*c.machine) : planner::Machine{};
     const postproc::Language lang = programLanguage(c.program, c.format);
     postproc::ReadOptions ro;
     ro.machine = machine;
@@ -76,37 +77,7 @@ void runEstimate(const EstimateCommand& c) {
                          "carries {:.0f} B/s: the mill waits for the cable ({} instead of {})",
                          p.name, p.link_bytes_s, p.peak_link_bytes_s, cap, hms(p.link_limited_time_s), hms(p.time_s));
 
-    if (c.json) writeFileAtomically(*c.json, estimateJson(c.program, lang, parsed, e).dump(2) + "\n");
-}
-
-nlohmann::json estimateJson(const std::filesystem::path& program, postproc::Language lang,
-                            const postproc::ParsedProgram& parsed, const postproc::ProgramEstimate& e) {
-    const double cap = e.link_capacity_bytes_s;
-    nlohmann::json j;
-    j["program"] = program.string();
-    j["language"] = lang == postproc::Language::Rml1 ? "rml" : "gcode";
-    j["bytes"] = e.bytes;
-    j["commands"] = parsed.program.commands.size();
-    j["link_capacity_bytes_s"] = cap;
-    j["time_s"] = e.time_s;
-    j["distance_mm"] = e.distance_mm;
-    j["cut_mm"] = e.cut_mm;
-    j["link_limited_time_s"] = e.link_limited_time_s;
-    j["passes"] = nlohmann::json::array();
-    for (const auto& p : e.passes)
-        j["passes"].push_back({{"name", p.name},
-                               {"commands", p.commands},
-                               {"moves", p.moves},
-                               {"time_s", p.time_s},
-                               {"distance_mm", p.distance_mm},
-                               {"cut_mm", p.cut_mm},
-                               {"rapid_mm", p.rapid_mm},
-                               {"bytes", p.bytes},
-                               {"link_bytes_s", p.link_bytes_s},
-                               {"peak_link_bytes_s", p.peak_link_bytes_s},
-                               {"link_limited_time_s", p.link_limited_time_s},
-                               {"link_keeps_up", p.link_keeps_up}});
-    return j;
+    if (c.json) writeFileAtomically(*c.json, pipeline::estimateJson(c.program, lang, parsed, e).dump(2) + "\n");
 }
 
 }  // namespace caustic::cli

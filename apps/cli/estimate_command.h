@@ -9,8 +9,6 @@
 #include <optional>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
 #include "caustic/postproc/program.h"
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_reader.h"
@@ -30,9 +28,5 @@ postproc::Language programLanguage(const std::filesystem::path& file, const std:
 void addEstimateCommand(CLI::App& app, EstimateCommand& command, bool& selected);
 // Prints the table on stdout and the warnings on stderr (spdlog).
 void runEstimate(const EstimateCommand& command);
-
-// The figures --json writes: per pass and in total, with the link's capacity.
-nlohmann::json estimateJson(const std::filesystem::path& program, postproc::Language language,
-                            const postproc::ParsedProgram& parsed, const postproc::ProgramEstimate& estimate);
 
 }  // namespace caustic::cli

@@ -7,7 +7,7 @@
 
 #include "caustic/core/util/error.h"
 #include "caustic/core/lens/micropatch.h"
-#include "cli/material_config.h"
+#include "caustic/pipeline/config/material_config.h"
 #include "cli/parse.h"
 
 namespace caustic::cli {
@@ -41,7 +41,7 @@ void runPatch(const PatchCommand& c) {
     o.facets = c.facets;
     o.base_thickness_mm = c.base_mm;
     o.reflective = c.reflective;
-    if (c.material) o.ior = readMaterial(*c.material).ior;
+    if (c.material) o.ior = pipeline::readMaterial(*c.material).ior;
     if (c.light_mm) {
         const std::vector<double> l = parseNumbers(*c.light_mm, 3, "--light-mm");
         o.light.point = true;

@@ -2,70 +2,16 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
-#include <cmath>
-#include <nlohmann/json.hpp>
 
-#include "caustic/core/io/atomic_file.h"
 #include "caustic/core/util/error.h"
-#include "caustic/core/io/image_io.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/planner/plan.h"
-#include "caustic/planner/removal.h"
-#include "caustic/planner/toolpath_io.h"
-#include "cli/machine_config.h"
+#include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/plan_files.h"
 #include "cli/parse.h"
 #include "cli/progress_bar.h"
 
 namespace caustic::cli {
-namespace {
-
-// A picture of a heightmap seen from above (+Y up), at most 1024 pixels a
-// side: each pixel the lowest z of its block, black at `lo`, white at `hi`.
-Image preview(const planner::Heightmap& h, double lo, double hi) {
-    const int f = std::max(1, (std::max(h.nx, h.ny) + 1023) / 1024);
-    Image img((h.nx + f - 1) / f, (h.ny + f - 1) / f, 0.0f);
-    for (int r = 0; r < img.height; ++r)
-        for (int c = 0; c < img.width; ++c) {
-            double z = std::numeric_limits<double>::infinity();
-            for (int j = r * f; j < std::min(h.ny, (r + 1) * f); ++j)
-                for (int i = c * f; i < std::min(h.nx, (c + 1) * f); ++i) z = std::min(z, h.at(i, h.ny - 1 - j));
-            img.at(c, r) = std::isfinite(z) ? static_cast<float>(std::clamp((z - lo) / (hi - lo), 0.0, 1.0)) : 1.0f;
-        }
-    return img;
-}
-
-nlohmann::json passJson(const planner::ToolpathPass& pass, const planner::PassEstimate& e, const planner::Machine& m) {
-    nlohmann::json j;
-    j["name"] = pass.name;
-    j["file"] = pass.name + ".ctp";
-    j["preview"] = pass.name + ".png";
-    j["axis"] = std::string(1, pass.raster_axis);
-    j["stepover_mm"] = pass.stepover_mm;
-    j["feed_mm_s"] = pass.feed_mm_s;
-    j["plunge_feed_mm_s"] = pass.plunge_feed_mm_s;
-    j["rapid_mm_s"] = pass.rapid_mm_s;
-    j["spindle_rpm"] = pass.spindle_rpm;
-    if (m.language == "rml") j["rml_spindle_code"] = planner::rmlSpindleCode(m, pass.spindle_rpm);
-    j["safe_z_mm"] = pass.safe_z_mm;
-    j["layers"] = pass.layer_z_mm;
-    j["moves"] = e.moves;
-    j["distance_mm"] = e.distance_mm;
-    j["cut_mm"] = e.cut_mm;
-    j["rapid_mm"] = e.rapid_mm;
-    j["time_s"] = e.time_s;
-    j["time_h"] = e.time_s / 3600.0;
-    j["cut_time_s"] = e.cut_time_s;
-    j["program_bytes"] = e.bytes;
-    j["link_bytes_s"] = e.link_bytes_s;
-    j["peak_link_bytes_s"] = e.peak_link_bytes_s;
-    j["link_capacity_bytes_s"] = planner::linkBytesPerSecond(m);
-    j["link_limited_time_s"] = e.link_limited_time_s;
-    j["link_limited_time_h"] = e.link_limited_time_s / 3600.0;
-    return j;
-}
-
-}  // namespace
 
 void addPlanCommand(CLI::App& app, PlanCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("plan", "Tool-compensated draft and fine toolpaths of a surface");
@@ -90,12 +36,12 @@ void addPlanCommand(CLI::App& app, PlanCommand& c, bool& selected) {
 void runPlan(const PlanCommand& c, bool show_progress) {
     // Everything is read and checked before anything is written.
     if (c.axis != "x" && c.axis != "y") throw InputError("--axis must be x or y, got " + c.axis);
-    const planner::Machine machine = c.machine ? readMachine(*c.machine) : planner::Machine{};
-    planner::Tool tool = c.tool ? readTool(*c.tool) : planner::Tool{};
+    const planner::Machine machine = c.machine ? pipeline::readMachine(*c.machine) : planner::Machine{};
+    planner::Tool tool = c.tool ? pipeline::readTool(*c.tool) : planner::Tool{};
     if (c.draft_stepover_mm) tool.draft.stepover_mm = *c.draft_stepover_mm;
     if (c.fine_stepover_mm) tool.fine.stepover_mm = *c.fine_stepover_mm;
     planner::validate(tool, c.tool ? c.tool->string() : "the built-in tool");
-    const planner::Stock stock = c.stock ? readStock(*c.stock, machine) : planner::Stock{};
+    const planner::Stock stock = c.stock ? pipeline::readStock(*c.stock, machine) : planner::Stock{};
     const Surface surface = readSurface(c.surface);
     planner::PlanOptions o;
     o.axis = c.axis[0];
@@ -114,108 +60,7 @@ void runPlan(const PlanCommand& c, bool show_progress) {
     ProgressBar bar(show_progress);
     const planner::Plan plan = planner::planSurface(surface, machine, tool, stock, o, c.surface.string(), bar.callback());
     bar.finish();
-    writePlanDirectory(c.output, plan, machine, tool, stock, o, c.surface.string(), surface.pixel_mm);
-}
-
-void writePlanDirectory(const std::filesystem::path& output, const planner::Plan& plan, const planner::Machine& machine,
-                        const planner::Tool& tool, const planner::Stock& stock, const planner::PlanOptions& o,
-                        const std::string& surface_name, double surface_pixel_mm) {
-    // The files.
-    std::filesystem::create_directories(output);
-    // The previews span the part's own relief.
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (double z : plan.part.z_mm) lo = std::min(lo, z), hi = std::max(hi, z);
-    if (!(hi > lo)) hi = lo + 1.0;
-    nlohmann::json passes = nlohmann::json::array();
-    planner::Point3 at = plan.toolpath.park_mm;
-    for (std::size_t k = 0; k < plan.toolpath.passes.size(); ++k) {
-        const planner::ToolpathPass& pass = plan.toolpath.passes[k];
-        planner::Toolpath one = plan.toolpath;
-        one.passes = {pass};
-        planner::writeToolpath(output / (pass.name + ".ctp"), one);
-        const planner::Heightmap shown =
-            o.simulate ? plan.milled[k] : planner::tipHeights(plan.part, pass, at);
-        writePngGrey8(output / (pass.name + ".png"), preview(shown, lo, hi));
-        nlohmann::json j = passJson(pass, plan.estimate.passes[k], machine);
-        if (o.simulate) {
-            const planner::MilledFigures& f = plan.figures[k];
-            j["gouge"] = {{"max_mm", f.max_gouge_mm}};
-            j["residual"] = {{"max_mm", f.max_residual_mm},
-                             {"rms_mm", f.rms_residual_mm},
-                             {"reached_fraction", f.reached_fraction},
-                             {"predicted_cusp_mm", f.predicted_cusp_mm},
-                             {"target", pass.name == "draft" ? "surface + leave" : "surface"}};
-            if (pass.name == "draft") j["leave_mm"] = tool.draft.leave_mm;
-        }
-        passes.push_back(j);
-        at = planner::passEnd(pass, at);
-    }
-    nlohmann::json out;
-    out["surface"] = surface_name;
-    out["machine"] = machine.name;
-    out["tool"] = {{"name", tool.name},
-                   {"shape", tool.shape == planner::CutterShape::Cone ? "cone" : tool.shape == planner::CutterShape::FlatEnd ? "flat" : "ball"},
-                   {"tip_diameter_mm", tool.tip_diameter_mm},
-                   {"shank_diameter_mm", tool.shank_diameter_mm}};
-    if (tool.shape == planner::CutterShape::Cone) out["tool"]["cone_angle_deg"] = tool.cone_angle_rad * 180.0 / M_PI;
-    out["stock"] = {{"name", stock.name},
-                    {"size_mm", {stock.size_x_mm, stock.size_y_mm, stock.thickness_mm}},
-                    {"table_mm", {stock.table_x_mm, stock.table_y_mm, stock.table_z_mm}}};
-    out["placement"] = {{"machine_x0_mm", plan.placement.machine_x0_mm},
-                        {"machine_y0_mm", plan.placement.machine_y0_mm},
-                        {"floor_z_mm", plan.placement.floor_z_mm},
-                        {"width_mm", plan.placement.width_mm},
-                        {"height_mm", plan.placement.height_mm},
-                        {"frame", "machine: work origin at the stock's lower-left corner on its top face; "
-                                  "machineFromOptics = half-turn about X (y mirrored)"}};
-    out["settings"] = {{"axis", std::string(1, o.axis)}, {"zigzag", o.zigzag}, {"tolerance_mm", o.tolerance_mm}, {"margin_mm", o.margin_mm},
-                       {"pixel_mm", surface_pixel_mm}};
-    out["toolpaths"] = nlohmann::json::array();
-    for (const auto& p : plan.toolpath.passes) out["toolpaths"].push_back(p.name + ".ctp");
-    out["passes"] = passes;
-    out["total"] = {{"time_s", plan.estimate.time_s},
-                    {"time_h", plan.estimate.time_s / 3600.0},
-                    {"distance_mm", plan.estimate.distance_mm},
-                    {"cut_mm", plan.estimate.cut_mm},
-                    {"link_limited_time_s", plan.estimate.link_limited_time_s},
-                    {"link_limited_time_h", plan.estimate.link_limited_time_s / 3600.0}};
-    out["estimate_model"] = {{"acceleration_mm_s2", machine.acceleration_mm_s2},
-                             {"junction_deviation_mm", machine.junction_deviation_mm},
-                             {"note", "trapezoidal velocity model; the EGX-600's acceleration is unverified"}};
-    out["max_slope_across_lines"] = plan.max_slope;
-    out["timing_s"] = {{"compensate", plan.timings.compensate_s},
-                       {"draft", plan.timings.draft_s},
-                       {"fine", plan.timings.fine_s},
-                       {"estimate", plan.timings.estimate_s},
-                       {"simulate", plan.timings.simulate_s}};
-    writeFileAtomically(output / "plan.json", out.dump(2) + "\n");
-    for (std::size_t k = 0; k < plan.toolpath.passes.size(); ++k) {
-        const planner::PassEstimate& e = plan.estimate.passes[k];
-        spdlog::info("{}: {} moves, {:.1f} m cut, {:.2f} h, needs {:.0f} B/s (peak {:.0f}) of {:.0f}{}", e.name, e.moves,
-                     e.cut_mm / 1000.0, e.time_s / 3600.0, e.link_bytes_s, e.peak_link_bytes_s,
-                     planner::linkBytesPerSecond(machine),
-                     o.simulate ? fmt::format(", gouge {:.2e} mm, residual max {:.4f} mm", plan.figures[k].max_gouge_mm,
-                                              plan.figures[k].max_residual_mm)
-                                : std::string());
-    }
-    spdlog::info("wrote {}", output.string());
-}
-
-planner::Toolpath readPlanToolpath(const std::filesystem::path& dir) {
-    planner::Toolpath out;
-    bool any = false;
-    for (const char* name : {"draft.ctp", "fine.ctp"}) {
-        if (!std::filesystem::exists(dir / name)) continue;
-        planner::Toolpath t = planner::readToolpath(dir / name);
-        if (!any) {
-            out = t;
-            any = true;
-        } else {
-            for (auto& p : t.passes) out.passes.push_back(std::move(p));
-        }
-    }
-    if (!any) throw InputError(dir.string() + ": no draft.ctp or fine.ctp (not a plan directory?)");
-    return out;
+    pipeline::writePlanDirectory(c.output, plan, machine, tool, stock, o, c.surface.string(), surface.pixel_mm);
 }
 
 }  // namespace caustic::cli

@@ -35,13 +35,4 @@ struct PlanCommand {
 void addPlanCommand(CLI::App& app, PlanCommand& command, bool& selected);
 void runPlan(const PlanCommand& command, bool show_progress);
 
-// runPlan's files: the plan directory of a computed plan (`surface_name` goes
-// into plan.json). plan.json is written last.
-void writePlanDirectory(const std::filesystem::path& dir, const planner::Plan& plan, const planner::Machine& machine,
-                        const planner::Tool& tool, const planner::Stock& stock, const planner::PlanOptions& options,
-                        const std::string& surface_name, double surface_pixel_mm);
-
-// The passes of a plan directory, in order (draft.ctp, then fine.ctp; either may be absent).
-planner::Toolpath readPlanToolpath(const std::filesystem::path& plan_dir);
-
 }  // namespace caustic::cli

@@ -2,19 +2,14 @@
 
 #include <spdlog/spdlog.h>
 
-#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/util/error.h"
 #include "caustic/planner/toolpath_io.h"
-#include "caustic/postproc/gcode_writer.h"
-#include "caustic/postproc/program_estimate.h"
-#include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
-#include "caustic/postproc/rml1_writer.h"
 #include "cli/estimate_command.h"
-#include "cli/machine_config.h"
+#include "caustic/pipeline/config/machine_config.h"
 
 namespace caustic::cli {
 namespace {
@@ -66,11 +61,6 @@ Plan readPlan(const std::filesystem::path& dir) {
     return plan;
 }
 
-std::string hm(double s) {
-    const long t = std::lround(s);
-    return std::to_string(t / 3600) + " h " + std::to_string((t / 60) % 60) + " min";
-}
-
 }  // namespace
 
 void addPostCommand(CLI::App& app, PostCommand& c, bool& selected) {
@@ -82,20 +72,20 @@ void addPostCommand(CLI::App& app, PostCommand& c, bool& selected) {
     sub->add_option("--format", c.format, "rml or gcode (default: from the output's extension)");
     sub->add_option("--machine", c.machine, "Machine file (default: the EGX-600, configs/machines/egx-600.toml)");
     sub->add_option("--stock", c.stock, "Stock file: its place on the table sets the envelope (default: plan.json's stock)");
-    sub->add_option("--merge-tolerance-mm", c.merge_tolerance_mm,
+    sub->add_option("--merge-tolerance-mm", c.options.merge_tolerance_mm,
                     "Merge collinear cut points when the merged cut is above them by at most this (mm); never below")
         ->capture_default_str();
-    sub->add_option("--xy-slope-bound", c.xy_slope_bound,
+    sub->add_option("--xy-slope-bound", c.options.xy_slope_bound,
                     "Bound on the tip surface's slope: heights are raised by it times the XY rounding shift")
         ->capture_default_str();
-    sub->add_option("--spinup-s", c.spinup_s, "Dwell after the spindle starts (s)")->capture_default_str();
-    sub->add_flag("--compact", c.compact, "RML-1: no newline after each command (a byte less per command on the link)");
+    sub->add_option("--spinup-s", c.options.spinup_s, "Dwell after the spindle starts (s)")->capture_default_str();
+    sub->add_flag("--compact", c.options.compact, "RML-1: no newline after each command (a byte less per command on the link)");
     sub->callback([&selected] { selected = true; });
 }
 
 void runPost(const PostCommand& c) {
     // Everything is read and checked before anything is written.
-    const planner::Machine machine = c.machine ? readMachine(*c.machine) : planner::Machine{};
+    const planner::Machine machine = c.machine ? pipeline::readMachine(*c.machine) : planner::Machine{};
     postproc::Language lang;
     if (c.format) {
         lang = programLanguage(c.output, c.format);
@@ -116,7 +106,7 @@ void runPost(const PostCommand& c) {
     const Plan plan = readPlan(c.plan_dir);
     planner::Stock stock;
     if (c.stock) {
-        stock = readStock(*c.stock, machine);
+        stock = pipeline::readStock(*c.stock, machine);
     } else if (plan.stock) {
         stock = *plan.stock;
         planner::validate(stock, machine, (c.plan_dir / "plan.json").string() + " stock");
@@ -126,52 +116,7 @@ void runPost(const PostCommand& c) {
     if (!plan.toolpath.machine.empty() && plan.toolpath.machine != machine.name)
         spdlog::warn("the toolpaths were planned for '{}', posting for '{}'", plan.toolpath.machine, machine.name);
 
-    writePostedProgram(c.output, postToolpath(plan.toolpath, machine, stock, lang, c));
-}
-
-PostedProgram postToolpath(const planner::Toolpath& toolpath, const planner::Machine& machine,
-                           const planner::Stock& stock, postproc::Language lang, const PostCommand& c) {
-    postproc::PostOptions o;
-    o.machine = machine;
-    o.envelope_mm = postproc::envelopeInWorkFrame(machine, stock);
-    o.merge_tolerance_mm = c.merge_tolerance_mm;
-    o.xy_slope_bound = c.xy_slope_bound;
-    o.spindle_spinup_s = c.spinup_s;
-    o.newline_after_command = !c.compact;
-    postproc::Program program =
-        lang == postproc::Language::Rml1 ? postproc::writeRml1(toolpath, o) : postproc::writeGcode(toolpath, o);
-
-    // Read the program back as a machine would, and time it.
-    postproc::ReadOptions ro;
-    ro.machine = machine;
-    postproc::ParsedProgram parsed = postproc::parseProgram(lang, program.text, ro);
-    if (!parsed.errors.empty())
-        throw std::runtime_error("the posted program does not parse: " + parsed.errors.front().describe());
-    parsed.program.passes = program.passes;
-    const postproc::ProgramEstimate e = postproc::estimateProgram(parsed, machine);
-    program.estimated_s = e.time_s;
-    for (std::size_t k = 0; k < program.passes.size(); ++k) program.passes[k].estimated_s = e.passes[k].time_s;
-    return PostedProgram{std::move(program), std::move(parsed), e};
-}
-
-void writePostedProgram(const std::filesystem::path& path, const PostedProgram& posted) {
-    const postproc::Program& program = posted.program;
-    const postproc::ProgramEstimate& e = posted.estimate;
-    postproc::writeProgramFiles(path, program);
-    const auto& q = program.quantisation;
-    spdlog::info("wrote {}: {} bytes, {} commands; {} points rounded (XY within {:.4f} mm, heights raised by at most "
-                 "{:.4f} mm, {:.4f} on average), {} merged",
-                 path.string(), program.text.size(), program.commands.size(), q.points, q.max_xy_error_mm,
-                 q.max_z_raise_mm, q.mean_z_raise_mm, q.merged_points);
-    for (std::size_t k = 0; k < program.passes.size(); ++k) {
-        const auto& p = e.passes[k];
-        spdlog::info("pass '{}': {}, {:.1f} m cut, needs {:.0f} B/s (peak {:.0f}) of the link's {:.0f}", p.name,
-                     hm(p.time_s), p.cut_mm / 1000.0, p.link_bytes_s, p.peak_link_bytes_s, e.link_capacity_bytes_s);
-        if (!p.link_keeps_up)
-            spdlog::warn("pass '{}': the link cannot keep up with the feed; with it counted the pass takes {}", p.name,
-                         hm(p.link_limited_time_s));
-    }
-    spdlog::info("total: {} ({} with the link counted)", hm(e.time_s), hm(e.link_limited_time_s));
+    pipeline::writePostedProgram(c.output, pipeline::post(plan.toolpath, machine, stock, lang, c.options));
 }
 
 }  // namespace caustic::cli

@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "caustic/core/util/progress.h"
+#include "caustic/pipeline/progress.h"
 
 namespace caustic::cli {
 
@@ -23,6 +24,11 @@ class ProgressBar {
     // A callback for core's long steps.
     Progress callback() {
         return [this](std::string_view stage, double f) { update(stage, f); };
+    }
+    // The same for the pipeline's stages (this bar must outlive it).
+    pipeline::ProgressSink sink() {
+        return {[this](std::string_view stage, double f, std::string_view detail) { update(stage, f, detail); },
+                [this] { finish(); }};
     }
 
   private:

@@ -24,7 +24,9 @@
 #include "caustic/postproc/post_options.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
-#include "cli/machine_config.h"
+#include "caustic/core/util/format.h"
+#include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/dry_run.h"
 #include "cli/progress_bar.h"
 
 namespace caustic::cli {
@@ -39,7 +41,7 @@ extern "C" void onSignal(int sig) {
 }
 
 planner::Machine loadMachine(const std::optional<std::filesystem::path>& path) {
-    return path ? readMachine(*path) : planner::Machine{};
+    return path ? pipeline::readMachine(*path) : planner::Machine{};
 }
 
 // The language: the sidecar's (PROGRAM.json, as `caustic post` writes it), else the extension's.
@@ -125,13 +127,6 @@ PlanFrame readPlanFrame(const std::filesystem::path& dir, const std::optional<st
     f.design = readSurface(f.design_path);
     f.placement.optics_origin_mm = f.design.origin_mm;
     return f;
-}
-
-std::string hms(double s) {
-    const long t = std::lround(std::max(0.0, s));
-    char b[32];
-    std::snprintf(b, sizeof b, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
-    return b;
 }
 
 }  // namespace
@@ -276,18 +271,19 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     if (c.output.extension() != ".pfm") throw InputError(c.output.string() + ": the as-milled stock is written as PFM; name it *.pfm");
     if (!(c.pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(c.pixel_mm));
     const planner::Machine m = loadMachine(c.machine);
-    const planner::Tool tool = c.tool ? readTool(*c.tool) : planner::Tool{};
+    const planner::Tool tool = c.tool ? pipeline::readTool(*c.tool) : planner::Tool{};
     std::optional<PlanFrame> frame;
     if (c.plan) frame = readPlanFrame(*c.plan, c.design, m);
-    const planner::Stock stock = c.stock ? readStock(*c.stock, m) : frame ? frame->stock : planner::Stock{};
+    const planner::Stock stock = c.stock ? pipeline::readStock(*c.stock, m) : frame ? frame->stock : planner::Stock{};
     postproc::ReadOptions read;
     read.machine = m;
     const postproc::ParsedProgram program = loadProgram(c.program, read);
-    DryRunResult d = dryRunProgram(program, m, tool, stock, c.pixel_mm, show_progress);
+    ProgressBar bar(show_progress);
+    const pipeline::DryRunOutcome d = pipeline::dryRun(program, m, tool, stock, c.pixel_mm, bar.sink());
     const planner::Heightmap& milled = d.milled;
     nlohmann::json j;
     j["program"] = c.program.string();
-    j.update(d.sidecar);
+    j.update(pipeline::dryRunJson(d));
     std::filesystem::path sidecar = c.output;
     sidecar.replace_extension(".json");
     if (frame) {
@@ -308,8 +304,7 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
         writeFileAtomically(report, j.dump(2) + "\n");
         spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote the as-milled "
                      "surface {} (optics frame) and {}",
-                     program.program.commands.size(), j["moves"].get<std::size_t>(), hms(j["simulated_time_s"].get<double>()),
-                     j["removed_mm3"].get<double>(), c.output.string(), report.string());
+                     program.program.commands.size(), d.moves.size(), hms(d.simulated_time_s), d.removed_mm3, c.output.string(), report.string());
         return;
     }
     FloatMap map;
@@ -320,62 +315,7 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     writeFileAtomically(c.output, pfm);
     writeFileAtomically(sidecar, j.dump(2) + "\n");
     spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}",
-                 program.program.commands.size(), j["moves"].get<std::size_t>(), hms(j["simulated_time_s"].get<double>()),
-                 j["removed_mm3"].get<double>(), c.output.string(), sidecar.string());
-}
-
-DryRunResult dryRunProgram(const postproc::ParsedProgram& program, const planner::Machine& m, const planner::Tool& tool,
-                           const planner::Stock& stock, double pixel_mm, bool show_progress) {
-    if (!(pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(pixel_mm));
-    postproc::ReadOptions read;
-    read.machine = m;
-    const int nx = static_cast<int>(std::ceil(stock.size_x_mm / pixel_mm - 1e-9));
-    const int ny = static_cast<int>(std::ceil(stock.size_y_mm / pixel_mm - 1e-9));
-    if (static_cast<double>(nx) * ny > 4e8) throw InputError("--pixel-mm " + std::to_string(pixel_mm) + " makes too many pixels");
-
-    const bool gcode = program.program.language == postproc::Language::Gcode;
-    std::unique_ptr<machine::Device> device;
-    if (gcode) {
-        // grbl's own 128-byte buffer, character counting: the link and the device as they would run.
-        device = std::make_unique<machine::GrblDevice>(m, grblLimits({}, m, stock), read);
-    } else {
-        machine::RolandDeviceOptions dopt;
-        dopt.buffer_bytes = 1 << 20;  // the link's speed is what matters here, not the handshake
-        device = std::make_unique<machine::RolandDevice>(m, dopt, read);
-    }
-    machine::SimulatedLink link(*device, planner::linkBytesPerSecond(m));
-    machine::StreamOptions o;
-    ProgressBar bar(show_progress);
-    o.progress = [&](const machine::StreamProgress& p) {
-        bar.update("dry-run", p.total ? double(p.done) / p.total : 1.0,
-                   std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s) + " (machine)");
-    };
-    const machine::StreamResult r = machine::streamProgram(program, link, m, read, o);
-    bar.finish();
-    const auto& executed = device->executed();
-    const double machine_s = executed.empty() ? 0.0 : executed.back().end_s - executed.front().start_s;
-
-    const planner::Heightmap start(nx, ny, pixel_mm, 0.0, 0.0, 0.0);
-    DryRunResult out;
-    out.milled = machine::milledStock(start, device->moves(), tool);
-    out.moves = device->moves();
-    double removed_mm3 = 0.0;
-    for (double z : out.milled.z_mm) removed_mm3 += (0.0 - z) * pixel_mm * pixel_mm;
-    nlohmann::json& j = out.sidecar;
-    j["frame"] = "machine";
-    j["pixel_mm"] = pixel_mm;
-    j["origin_mm"] = {0.0, 0.0};
-    j["stock"] = {{"name", stock.name}, {"size_mm", {stock.size_x_mm, stock.size_y_mm}}, {"top_z_mm", 0.0}};
-    j["tool"] = tool.name;
-    j["commands"] = program.program.commands.size();
-    j["language"] = gcode ? "gcode" : "rml";
-    j["moves"] = device->moves().size();
-    j["simulated_time_s"] = r.elapsed_s;
-    j["machine_time_s"] = machine_s;
-    j["removed_mm3"] = removed_mm3;
-    j["overflow_bytes"] = device->overflowBytes();
-    j["peak_buffer_bytes"] = device->peakBufferBytes();
-    return out;
+                 program.program.commands.size(), d.moves.size(), hms(d.simulated_time_s), d.removed_mm3, c.output.string(), sidecar.string());
 }
 
 void runDeviceSim(const DeviceSimCommand& c) {

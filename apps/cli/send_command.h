@@ -73,15 +73,4 @@ void runSend(const SendCommand& command, bool show_progress, const std::string& 
 void runDryRun(const DryRunCommand& command, bool show_progress);
 void runDeviceSim(const DeviceSimCommand& command);
 
-// runDryRun's work: the program streamed to the simulated mill over the
-// machine's link, and the stock (machine frame, top face z = 0, `pixel_mm`
-// pitch from the stock's lower-left corner) after what it executed.
-struct DryRunResult {
-    planner::Heightmap milled;
-    nlohmann::json sidecar;  // milled.json without "program"
-    std::vector<postproc::CanonicalMove> moves;  // what the simulated mill executed
-};
-DryRunResult dryRunProgram(const postproc::ParsedProgram& program, const planner::Machine& machine,
-                           const planner::Tool& tool, const planner::Stock& stock, double pixel_mm, bool show_progress);
-
 }  // namespace caustic::cli

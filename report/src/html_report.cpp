@@ -77,10 +77,9 @@ struct BlockWriter {
         s << "<table>\n<tr>";
         for (const std::string& h : t.header) s << "<th>" << xmlEscape(h) << "</th>";
         s << "</tr>\n";
-        for (std::size_t r = 0; r < t.rows.size(); ++r) {
-            const bool bad = std::find(t.bad_rows.begin(), t.bad_rows.end(), static_cast<int>(r)) != t.bad_rows.end();
-            s << (bad ? "<tr class=\"bad\">" : "<tr>");
-            for (const std::string& cell : t.rows[r]) s << "<td>" << xmlEscape(cell) << "</td>";
+        for (const HtmlRow& row : t.rows) {
+            s << (row.bad ? "<tr class=\"bad\">" : "<tr>");
+            for (const std::string& cell : row.cells) s << "<td>" << xmlEscape(cell) << "</td>";
             s << "</tr>\n";
         }
         s << "</table>\n";

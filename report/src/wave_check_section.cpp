@@ -23,10 +23,10 @@ WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::strin
     HtmlFigures figures;
     for (std::size_t k = 0; k < check.patches.size(); ++k) {
         const PatchWave& p = check.patches[k];
-        table.rows.push_back({std::to_string(p.cell), fmt::format("({:.1f}, {:.1f})", p.centre_mm.x(), p.centre_mm.y()),
-                              fmt::format("{:.2f}", p.milled.pitch_mm * 1e3), fmt::format("{:.3f}", p.designed_kept),
-                              fmt::format("{:.3f}", p.milled_kept), fmt::format("{:.3f}", p.milled.aliased_share)});
-        if (p.milled_kept < 0.7) table.bad_rows.push_back(static_cast<int>(k));
+        table.rows.push_back({{std::to_string(p.cell), fmt::format("({:.1f}, {:.1f})", p.centre_mm.x(), p.centre_mm.y()),
+                               fmt::format("{:.2f}", p.milled.pitch_mm * 1e3), fmt::format("{:.3f}", p.designed_kept),
+                               fmt::format("{:.3f}", p.milled_kept), fmt::format("{:.3f}", p.milled.aliased_share)},
+                              p.milled_kept < 0.7});
         // The designed picture's brightest pixel is white in both.
         const float white = std::max(1e-30f, *std::max_element(p.designed.irradiance.pixels.begin(),
                                                                p.designed.irradiance.pixels.end()));
@@ -41,9 +41,9 @@ WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::strin
                  200});
         }
     }
-    table.rows.push_back({"mean", "", "", fmt::format("{:.3f}", check.mean_designed_kept),
-                          fmt::format("{:.3f}", check.mean_milled_kept), ""});
-    if (check.mean_milled_kept < 0.7) table.bad_rows.push_back(static_cast<int>(table.rows.size()) - 1);
+    table.rows.push_back({{"mean", "", "", fmt::format("{:.3f}", check.mean_designed_kept),
+                           fmt::format("{:.3f}", check.mean_milled_kept), ""},
+                          check.mean_milled_kept < 0.7});
     out.section.blocks.push_back(table);
     out.section.blocks.push_back(figures);
     return out;

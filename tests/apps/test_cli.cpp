@@ -8,8 +8,8 @@
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/mixture_io.h"
 #include "caustic/core/lens/surface.h"
-#include "cli/job_config.h"
-#include "cli/material_config.h"
+#include "caustic/pipeline/config/job_config.h"
+#include "caustic/pipeline/config/material_config.h"
 #include "cli/parse.h"
 #include "test_support.h"
 
@@ -68,7 +68,7 @@ TEST(JobConfig, DefaultJobFileEqualsTheBuiltInDefaults) {
     o.ccvt_max_points = 100;
     o.ccvt_max_iterations = 2;
     o.ccvt_neighbours = 1;
-    cli::applyJobFile(std::string(CAUSTIC_SOURCE_DIR) + "/configs/jobs/default.toml", o);
+    pipeline::applyJobFile(std::string(CAUSTIC_SOURCE_DIR) + "/configs/jobs/default.toml", o);
     const DecomposeOptions d;
     EXPECT_EQ(o.gaussians, d.gaussians);
     EXPECT_EQ(o.samples, d.samples);
@@ -90,7 +90,7 @@ TEST(JobConfig, RefusesTyposWrongTypesAndBadValues) {
         test::writeBytes(dir / "job.toml", text);
         DecomposeOptions o;
         try {
-            cli::applyJobFile(dir / "job.toml", o);
+            pipeline::applyJobFile(dir / "job.toml", o);
             FAIL() << "accepted: " << text;
         } catch (const InputError& e) {
             EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
@@ -160,13 +160,13 @@ TEST(CliBadInput, MissingArgumentsAndUnknownCommand) {
 }
 
 TEST(MaterialConfig, PmmaFileEqualsTheBuiltInDefault) {
-    EXPECT_EQ(cli::readMaterial(std::string(CAUSTIC_SOURCE_DIR) + "/configs/materials/pmma.toml").ior,
-              cli::Material{}.ior);
+    EXPECT_EQ(pipeline::readMaterial(std::string(CAUSTIC_SOURCE_DIR) + "/configs/materials/pmma.toml").ior,
+              pipeline::Material{}.ior);
     TempDir dir;
     test::writeBytes(dir / "m.toml", "[material]\nior = 0.9\n");
-    EXPECT_THROW(cli::readMaterial(dir / "m.toml"), InputError);
+    EXPECT_THROW(pipeline::readMaterial(dir / "m.toml"), InputError);
     test::writeBytes(dir / "m.toml", "[material]\nior = 1.5\ncolour = 3\n");
-    EXPECT_THROW(cli::readMaterial(dir / "m.toml"), InputError);
+    EXPECT_THROW(pipeline::readMaterial(dir / "m.toml"), InputError);
 }
 
 TEST(Parse, CommaSeparatedNumbers) {

@@ -10,7 +10,7 @@
 #include "caustic/core/simulation/photon_tracer.h"
 #include "caustic/core/lens/surface.h"
 #include "cli/design_command.h"
-#include "cli/job_config.h"
+#include "caustic/pipeline/config/job_config.h"
 #include "test_support.h"
 
 using namespace caustic;
@@ -29,9 +29,9 @@ std::filesystem::path writeJob(const TempDir& dir, const std::string& name, cons
 }  // namespace
 
 TEST(DesignJob, PaperFileEqualsTheBuiltInDefaults) {
-    cli::DesignJob job;
-    cli::readJobFile(kSource + "/configs/jobs/paper.toml", job);
-    const cli::DesignJob d;
+    pipeline::DesignJob job;
+    pipeline::readJobFile(kSource + "/configs/jobs/paper.toml", job);
+    const pipeline::DesignJob d;
     EXPECT_EQ(job.decompose.gaussians, d.decompose.gaussians);
     EXPECT_EQ(job.decompose.samples, d.decompose.samples);
     EXPECT_EQ(job.decompose.iterations, d.decompose.iterations);

@@ -7,7 +7,7 @@
 
 #include "caustic/core/lens/surface.h"
 #include "caustic/planner/toolpath_io.h"
-#include "cli/plan_command.h"
+#include "caustic/pipeline/plan_files.h"
 #include "test_support.h"
 
 namespace caustic {
@@ -58,7 +58,7 @@ TEST(CliPlan, WritesBothPassesThePlanAndThePreviews) {
     }
     EXPECT_NEAR(j["total"]["time_s"].get<double>(),
                 j["passes"][0]["time_s"].get<double>() + j["passes"][1]["time_s"].get<double>(), 1e-6);
-    const planner::Toolpath t = cli::readPlanToolpath(dir / "plan");
+    const planner::Toolpath t = pipeline::readPlanToolpath(dir / "plan");
     ASSERT_EQ(t.passes.size(), 2u);
     EXPECT_EQ(t.passes[0].name, "draft");
     EXPECT_EQ(t.passes[1].name, "fine");

@@ -10,7 +10,7 @@
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
 #include "postproc/postproc_test_support.h"
-#include "cli/plan_command.h"
+#include "caustic/pipeline/plan_files.h"
 #include "test_support.h"
 
 namespace caustic {
@@ -98,7 +98,7 @@ TEST(CliPost, PlanThenPostRoundTrips) {
                             "/stock/pmma-50x50x8.toml --tool " + configs + "/tools/c2-171-010k.toml --no-simulate",
                         dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const planner::Toolpath planned = cli::readPlanToolpath(dir / "plan");
+    const planner::Toolpath planned = pipeline::readPlanToolpath(dir / "plan");
     for (const std::string name : {"job.rml", "job.nc"}) {
         // --merge-tolerance-mm 0 still merges exact collinear points: compare the ends and the cut points
         // that survive, and every planned point against the parsed polyline's heights.

@@ -10,7 +10,7 @@
 
 #include "caustic/core/util/error.h"
 #include "caustic/core/lens/surface.h"
-#include "cli/run_command.h"
+#include "caustic/pipeline/run.h"
 #include "test_support.h"
 
 namespace caustic {
@@ -38,11 +38,11 @@ double correlation(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 TEST(CliRun, StandardStockThicknesses) {
-    EXPECT_EQ(cli::standardStockThicknessMm(3.0), 10.0);
-    EXPECT_EQ(cli::standardStockThicknessMm(10.0), 10.0);
-    EXPECT_EQ(cli::standardStockThicknessMm(10.01), 12.0);
-    EXPECT_EQ(cli::standardStockThicknessMm(17.64), 20.0);
-    EXPECT_THROW(cli::standardStockThicknessMm(41.0), InputError);
+    EXPECT_EQ(pipeline::standardStockThicknessMm(3.0), 10.0);
+    EXPECT_EQ(pipeline::standardStockThicknessMm(10.0), 10.0);
+    EXPECT_EQ(pipeline::standardStockThicknessMm(10.01), 12.0);
+    EXPECT_EQ(pipeline::standardStockThicknessMm(17.64), 20.0);
+    EXPECT_THROW(pipeline::standardStockThicknessMm(41.0), InputError);
 }
 
 TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {

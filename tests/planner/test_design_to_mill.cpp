@@ -13,7 +13,7 @@
 #include "caustic/core/simulation/photon_tracer.h"
 #include "test_support.h"
 #include "caustic/planner/plan.h"
-#include "cli/machine_config.h"
+#include "caustic/pipeline/config/machine_config.h"
 
 using namespace caustic;
 
@@ -65,9 +65,9 @@ TEST(DesignToMill, TheMilledLetterFStillThrowsAnF) {
     a.base_thickness_mm = 2.0;
     const Surface design = assembleLens(mixture, a).surface;
 
-    const planner::Machine machine = cli::readMachine(src + "/configs/machines/egx-600.toml");
-    const planner::Tool tool = cli::readTool(src + "/configs/tools/c2-171-010k.toml");
-    const planner::Stock stock = cli::readStock(src + "/configs/stock/pmma-50x50x8.toml", machine);
+    const planner::Machine machine = pipeline::readMachine(src + "/configs/machines/egx-600.toml");
+    const planner::Tool tool = pipeline::readTool(src + "/configs/tools/c2-171-010k.toml");
+    const planner::Stock stock = pipeline::readStock(src + "/configs/stock/pmma-50x50x8.toml", machine);
     planner::PlanOptions po;
     const planner::Plan plan = planner::planSurface(design, machine, tool, stock, po, "the F lens");
     ASSERT_EQ(plan.milled.size(), 2u);

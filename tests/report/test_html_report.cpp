@@ -100,7 +100,7 @@ TEST(HtmlReport, SelfContainedEscapedAndRelative) {
     s.title = "Design";
     s.blocks.push_back(report::HtmlParagraph{"a & b"});
     s.blocks.push_back(report::HtmlFigures{{{"design/caustic.png", "caustic", 0}, {"report/plot.svg", "plot", 320}}});
-    s.blocks.push_back(report::HtmlTable{{"name", "value"}, {{"PSNR", "23.2 dB"}, {"<x>", "1"}}, {1}});
+    s.blocks.push_back(report::HtmlTable{{"name", "value"}, {{{"PSNR", "23.2 dB"}}, {{"<x>", "1"}, true}}});
     r.sections.push_back(s);
     const std::string html = report::renderHtml(r);
     EXPECT_NE(html.find("<title>Lens &lt;camera&gt;</title>"), std::string::npos);

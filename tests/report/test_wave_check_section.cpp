@@ -44,9 +44,11 @@ TEST(WaveCheckSection, PicturesTableAndWarning) {
     const auto* table = std::get_if<HtmlTable>(&w.section.blocks[1]);
     ASSERT_NE(table, nullptr);
     ASSERT_EQ(table->rows.size(), 3u);
-    EXPECT_EQ(table->rows[2][0], "mean");
-    EXPECT_EQ(table->rows[2][4], "0.625");
-    EXPECT_EQ(table->bad_rows, (std::vector<int>{1, 2}));
+    EXPECT_EQ(table->rows[2].cells[0], "mean");
+    EXPECT_EQ(table->rows[2].cells[4], "0.625");
+    EXPECT_FALSE(table->rows[0].bad);
+    EXPECT_TRUE(table->rows[1].bad);
+    EXPECT_TRUE(table->rows[2].bad);
     const auto warning = waveCheckWarning(check(0.85, 0.4));
     ASSERT_TRUE(warning.has_value());
     EXPECT_NE(warning->find("0.62"), std::string::npos) << *warning;

@@ -27,10 +27,14 @@ struct HtmlFigures {
     std::vector<HtmlImage> images;
 };
 
+struct HtmlRow {
+    std::vector<std::string> cells;  // plain text (escaped)
+    bool bad = false;                // shown as a warning
+};
+
 struct HtmlTable {
     std::vector<std::string> header;
-    std::vector<std::vector<std::string>> rows;  // plain text cells (escaped)
-    std::vector<int> bad_rows;                   // rows shown as warnings (indices into rows)
+    std::vector<HtmlRow> rows;
 };
 
 using HtmlBlock = std::variant<HtmlParagraph, HtmlFigures, HtmlTable>;

@@ -1,11 +1,11 @@
-#include "cli/material_config.h"
+#include "caustic/pipeline/config/material_config.h"
 
 #include <string>
 
 #include "caustic/core/util/error.h"
-#include "cli/toml_reader.h"
+#include "caustic/pipeline/config/toml_reader.h"
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 
 Material readMaterial(const std::filesystem::path& path) {
     const std::string file = path.string();
@@ -24,4 +24,4 @@ Material readMaterial(const std::filesystem::path& path) {
     return out;
 }
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

@@ -1,6 +1,6 @@
-#include "cli/toml_reader.h"
+#include "caustic/pipeline/config/toml_reader.h"
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 
 toml::table parseTomlFile(const std::filesystem::path& path) {
     const std::string file = path.string();
@@ -29,4 +29,4 @@ void TableReader::rejectUnknown() const {
             throw InputError(file_ + ": unknown key " + name_ + "." + std::string(key.str()));
 }
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

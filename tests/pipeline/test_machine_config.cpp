@@ -4,7 +4,7 @@
 #include <string>
 
 #include "caustic/core/util/error.h"
-#include "cli/machine_config.h"
+#include "caustic/pipeline/config/machine_config.h"
 #include "test_support.h"
 
 using namespace caustic;
@@ -18,7 +18,7 @@ using test::inputErrorOf;
 }  // namespace
 
 TEST(MachineConfig, ShippedFilesEqualTheBuiltInDefaults) {
-    const planner::Machine m = cli::readMachine(kConfigs / "machines/egx-600.toml");
+    const planner::Machine m = pipeline::readMachine(kConfigs / "machines/egx-600.toml");
     const planner::Machine d;
     EXPECT_EQ(m.name, d.name);
     EXPECT_EQ(m.language, d.language);
@@ -43,7 +43,7 @@ TEST(MachineConfig, ShippedFilesEqualTheBuiltInDefaults) {
     EXPECT_EQ(m.rml_rc_max, d.rml_rc_max);
     EXPECT_EQ(m.safe_z_mm, d.safe_z_mm);
 
-    const planner::Tool t = cli::readTool(kConfigs / "tools/c2-171-010k.toml");
+    const planner::Tool t = pipeline::readTool(kConfigs / "tools/c2-171-010k.toml");
     const planner::Tool dt;
     EXPECT_EQ(t.name, dt.name);
     EXPECT_EQ(t.shape, planner::CutterShape::Cone);
@@ -61,7 +61,7 @@ TEST(MachineConfig, ShippedFilesEqualTheBuiltInDefaults) {
     EXPECT_EQ(t.draft.spindle_rpm, dt.draft.spindle_rpm);
     EXPECT_EQ(t.fine.spindle_rpm, dt.fine.spindle_rpm);
 
-    const planner::Stock s = cli::readStock(kConfigs / "stock/pmma-100x100x10.toml", m);
+    const planner::Stock s = pipeline::readStock(kConfigs / "stock/pmma-100x100x10.toml", m);
     const planner::Stock ds;
     EXPECT_EQ(s.name, ds.name);
     EXPECT_EQ(s.size_x_mm, ds.size_x_mm);
@@ -72,27 +72,27 @@ TEST(MachineConfig, ShippedFilesEqualTheBuiltInDefaults) {
 }
 
 TEST(MachineConfig, EveryShippedToolAndStockLoads) {
-    const planner::Machine m = cli::readMachine(kConfigs / "machines/egx-600.toml");
+    const planner::Machine m = pipeline::readMachine(kConfigs / "machines/egx-600.toml");
     for (const auto& e : std::filesystem::directory_iterator(kConfigs / "tools"))
-        EXPECT_NO_THROW(cli::readTool(e.path())) << e.path();
+        EXPECT_NO_THROW(pipeline::readTool(e.path())) << e.path();
     for (const auto& e : std::filesystem::directory_iterator(kConfigs / "stock"))
-        EXPECT_NO_THROW(cli::readStock(e.path(), m)) << e.path();
+        EXPECT_NO_THROW(pipeline::readStock(e.path(), m)) << e.path();
 }
 
 TEST(MachineConfig, UnknownKeysAndTablesNameTheKeyAndTheFile) {
     TempDir dir;
     writeBytes(dir / "m.toml", "[machine]\nbaud = 9600\n");
-    std::string e = inputErrorOf([&] { cli::readMachine(dir / "m.toml"); });
+    std::string e = inputErrorOf([&] { pipeline::readMachine(dir / "m.toml"); });
     EXPECT_NE(e.find("m.toml"), std::string::npos) << e;
     EXPECT_NE(e.find("machine.baud"), std::string::npos) << e;
     writeBytes(dir / "t.toml", "[tool]\ncone_angle_deg = 30\n[finish]\nfeed_mm_s = 3\n");
-    e = inputErrorOf([&] { cli::readTool(dir / "t.toml"); });
+    e = inputErrorOf([&] { pipeline::readTool(dir / "t.toml"); });
     EXPECT_NE(e.find("[finish]"), std::string::npos) << e;
     writeBytes(dir / "t2.toml", "[tool]\ncone_angle_deg = 30\n[fine]\nleave_mm = 0.1\n");
-    e = inputErrorOf([&] { cli::readTool(dir / "t2.toml"); });
+    e = inputErrorOf([&] { pipeline::readTool(dir / "t2.toml"); });
     EXPECT_NE(e.find("fine.leave_mm"), std::string::npos) << e;
     writeBytes(dir / "s.toml", "[stock]\nsize_z_mm = 3\n");
-    e = inputErrorOf([&] { cli::readStock(dir / "s.toml", planner::Machine{}); });
+    e = inputErrorOf([&] { pipeline::readStock(dir / "s.toml", planner::Machine{}); });
     EXPECT_NE(e.find("stock.size_z_mm"), std::string::npos) << e;
 }
 
@@ -100,7 +100,7 @@ TEST(MachineConfig, BadValuesAreRejected) {
     TempDir dir;
     auto toolError = [&](const std::string& body) {
         writeBytes(dir / "t.toml", body);
-        return inputErrorOf([&] { cli::readTool(dir / "t.toml"); });
+        return inputErrorOf([&] { pipeline::readTool(dir / "t.toml"); });
     };
     EXPECT_NE(toolError("[tool]\nshape = \"cone\"\n").find("cone_angle_deg"), std::string::npos);
     EXPECT_NE(toolError("[tool]\ncone_angle_deg = 30\ntip_diameter_mm = 5\n").find("wider than its shank"),
@@ -115,14 +115,14 @@ TEST(MachineConfig, BadValuesAreRejected) {
     EXPECT_NE(toolError("[tool]\nshape = \"drill\"\n").find("tool.shape"), std::string::npos);
 
     writeBytes(dir / "m.toml", "[machine]\nrml_min = 5\nrml_max = 5\n");
-    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "m.toml"); }).find("rml_min"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "m.toml"); }).find("rml_min"), std::string::npos);
     writeBytes(dir / "m2.toml", "[machine]\nacceleration_mm_s2 = 0\n");
-    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "m2.toml"); }).find("acceleration_mm_s2"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "m2.toml"); }).find("acceleration_mm_s2"), std::string::npos);
     writeBytes(dir / "s.toml", "[stock]\ntable_x_mm = 600\n");
-    EXPECT_NE(inputErrorOf([&] { cli::readStock(dir / "s.toml", planner::Machine{}); }).find("envelope"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readStock(dir / "s.toml", planner::Machine{}); }).find("envelope"), std::string::npos);
     writeBytes(dir / "s2.toml", "[stock]\nthickness_mm = 40\n");
-    EXPECT_NE(inputErrorOf([&] { cli::readStock(dir / "s2.toml", planner::Machine{}); }).find("Z travel"), std::string::npos);
-    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "missing.toml"); }).find("missing.toml"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readStock(dir / "s2.toml", planner::Machine{}); }).find("Z travel"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "missing.toml"); }).find("missing.toml"), std::string::npos);
     writeBytes(dir / "bad.toml", "[machine\n");
-    EXPECT_NE(inputErrorOf([&] { cli::readMachine(dir / "bad.toml"); }).find("bad.toml:"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "bad.toml"); }).find("bad.toml:"), std::string::npos);
 }

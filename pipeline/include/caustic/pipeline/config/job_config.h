@@ -11,7 +11,7 @@
 #include "caustic/core/lens/lens_assembly.h"
 #include "caustic/core/simulation/photon_tracer.h"
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 
 // The [mill] and [dry_run] tables: what `caustic run` mills the lens with, and
 // how finely its dry run on the simulated mill is sampled. Paths are taken from
@@ -56,10 +56,14 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job);
 // Checks a job however it was put together (job file and flags).
 void validate(const DesignJob& job, const std::string& where);
 
+// The job a design (or a run) runs: the defaults, then the job file if any,
+// then `mode` if given (patches or global), then the material file's index; checked.
+DesignJob loadDesignJob(const std::optional<std::filesystem::path>& file, const std::optional<std::string>& mode = {});
+
 // Reads the [target] and [decompose] tables of a job file over `options`:
 // keys present replace the values given, keys absent leave them. Throws
 // InputError naming the file for a syntax error, an unknown key (a typo must not
 // pass silently), or a value of the wrong type or out of range.
 void applyJobFile(const std::filesystem::path& path, DecomposeOptions& options);
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

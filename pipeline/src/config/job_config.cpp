@@ -1,13 +1,14 @@
-#include "cli/job_config.h"
+#include "caustic/pipeline/config/job_config.h"
 
 #include <cmath>
 #include <set>
 #include <string>
 
 #include "caustic/core/util/error.h"
-#include "cli/toml_reader.h"
+#include "caustic/pipeline/config/material_config.h"
+#include "caustic/pipeline/config/toml_reader.h"
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 
 void validate(const DesignJob& job, const std::string& where) {
     auto fail = [&](const std::string& what) { throw InputError(where + ": " + what); };
@@ -45,6 +46,15 @@ void validate(const DesignJob& job, const std::string& where) {
         if (v && (!(*v > 0.0) || !std::isfinite(*v))) fail(std::string(key) + " must be > 0, got " + std::to_string(*v));
     if (!(m.dry_run_pixel_mm > 0.0) || !std::isfinite(m.dry_run_pixel_mm))
         fail("dry_run.pixel_mm must be > 0, got " + std::to_string(m.dry_run_pixel_mm));
+}
+
+DesignJob loadDesignJob(const std::optional<std::filesystem::path>& file, const std::optional<std::string>& mode) {
+    DesignJob job;
+    if (file) readJobFile(*file, job);
+    if (mode) job.assembly.mode = parseAssemblyMode(*mode);
+    if (!job.material.empty()) job.assembly.optics.ior = readMaterial(job.material).ior;
+    validate(job, file ? file->string() : std::string("the job"));
+    return job;
 }
 
 void readJobFile(const std::filesystem::path& path, DesignJob& job) {
@@ -203,4 +213,4 @@ void applyJobFile(const std::filesystem::path& path, DecomposeOptions& o) {
     o = job.decompose;
 }
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

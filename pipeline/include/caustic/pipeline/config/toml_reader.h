@@ -15,7 +15,7 @@
 
 #include "caustic/core/util/error.h"
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 
 // Parses a whole file. Throws InputError "FILE: no such file" or
 // "FILE:LINE:COLUMN: what" for a syntax error.
@@ -75,4 +75,4 @@ class TableReader {
     std::set<std::string> known_;
 };
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

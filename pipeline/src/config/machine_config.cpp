@@ -1,13 +1,13 @@
-#include "cli/machine_config.h"
+#include "caustic/pipeline/config/machine_config.h"
 
 #include <cmath>
 #include <limits>
 #include <string>
 
 #include "caustic/core/util/error.h"
-#include "cli/toml_reader.h"
+#include "caustic/pipeline/config/toml_reader.h"
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 namespace {
 
 void readConditions(const toml::table& root, const std::string& file, const char* name, planner::CuttingConditions& c,
@@ -117,4 +117,4 @@ planner::Stock readStock(const std::filesystem::path& path, const planner::Machi
     return s;
 }
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

@@ -3,7 +3,7 @@
 
 #include <filesystem>
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 
 struct Material {
     double ior = 1.49;  // PMMA near 589 nm: configs/materials/pmma.toml
@@ -13,4 +13,4 @@ struct Material {
 // syntax error, an unknown key, or an index of refraction <= 1.
 Material readMaterial(const std::filesystem::path& path);
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

@@ -11,7 +11,7 @@
 #include "caustic/planner/machine.h"
 #include "caustic/planner/stock.h"
 
-namespace caustic::cli {
+namespace caustic::pipeline {
 
 // Each throws InputError naming the file (and the key) for a syntax error, an
 // unknown table or key (a typo must not pass silently), a value of the wrong
@@ -21,4 +21,4 @@ planner::Tool readTool(const std::filesystem::path& path);
 // The stock is checked against the machine's envelope.
 planner::Stock readStock(const std::filesystem::path& path, const planner::Machine& machine);
 
-}  // namespace caustic::cli
+}  // namespace caustic::pipeline

@@ -4,8 +4,8 @@
 #include <fstream>
 
 #include "caustic/core/util/error.h"
-#include "cli/material_config.h"
-#include "cli/toml_reader.h"
+#include "caustic/pipeline/config/material_config.h"
+#include "caustic/pipeline/config/toml_reader.h"
 #include "test_support.h"
 
 using namespace caustic;
@@ -18,7 +18,7 @@ using test::inputErrorOf;
 
 TEST(TomlReader, ReadsEachTypeAndRefusesTheWrongOne) {
     const toml::table t = toml::parse("d = 2.5\ni = 7\nn = -1\nb = true\ns = \"x\"\nw = 3\nbig = 300\nnan = nan\n");
-    cli::TableReader r(&t, "f.toml", "t");
+    pipeline::TableReader r(&t, "f.toml", "t");
     double d = 0.0, w = 0.0;
     int i = 0;
     unsigned u = 5;
@@ -46,27 +46,27 @@ TEST(TomlReader, ReadsEachTypeAndRefusesTheWrongOne) {
     EXPECT_EQ(inputErrorOf([&] { r.read("b", s); }), "f.toml: t.b must be a string");
     EXPECT_EQ(inputErrorOf([&] { r.rejectUnknown(); }), "");  // every key was asked for
     const toml::table extra = toml::parse("known = 1\ntypo = 2\n");
-    cli::TableReader e(&extra, "f.toml", "t");
+    pipeline::TableReader e(&extra, "f.toml", "t");
     int known = 0;
     e.read("known", known);
     EXPECT_EQ(inputErrorOf([&] { e.rejectUnknown(); }), "f.toml: unknown key t.typo");
-    cli::TableReader none(nullptr, "f.toml", "t");  // a table the file does not have
+    pipeline::TableReader none(nullptr, "f.toml", "t");  // a table the file does not have
     EXPECT_FALSE(none.read("known", known));
     EXPECT_EQ(inputErrorOf([&] { none.rejectUnknown(); }), "");
 }
 
 TEST(TomlReader, FilesAndTables) {
     test::TempDir dir;
-    EXPECT_EQ(inputErrorOf([&] { cli::parseTomlFile(dir / "missing.toml"); }), (dir / "missing.toml").string() + ": no such file");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::parseTomlFile(dir / "missing.toml"); }), (dir / "missing.toml").string() + ": no such file");
     std::ofstream(dir / "bad.toml") << "[material]\nior = = 1\n";
-    EXPECT_EQ(inputErrorOf([&] { cli::parseTomlFile(dir / "bad.toml"); }).rfind((dir / "bad.toml").string() + ":2:", 0), 0u);
+    EXPECT_EQ(inputErrorOf([&] { pipeline::parseTomlFile(dir / "bad.toml"); }).rfind((dir / "bad.toml").string() + ":2:", 0), 0u);
     const toml::table root = toml::parse("[a]\nx = 1\n[b]\ny = 2\n");
-    EXPECT_EQ(inputErrorOf([&] { cli::checkTables(root, "f.toml", {"a", "b"}); }), "");
-    EXPECT_EQ(inputErrorOf([&] { cli::checkTables(root, "f.toml", {"a"}); }), "f.toml: unknown table [b]");
-    EXPECT_EQ(inputErrorOf([&] { cli::checkTables(toml::parse("a = 1\n"), "f.toml", {"a"}); }), "f.toml: a must be a table");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::checkTables(root, "f.toml", {"a", "b"}); }), "");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::checkTables(root, "f.toml", {"a"}); }), "f.toml: unknown table [b]");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::checkTables(toml::parse("a = 1\n"), "f.toml", {"a"}); }), "f.toml: a must be a table");
     // Through a loader: a material's index may not be infinite, and may not be missing.
     std::ofstream(dir / "inf.toml") << "[material]\nior = inf\n";
-    EXPECT_EQ(inputErrorOf([&] { cli::readMaterial(dir / "inf.toml"); }), (dir / "inf.toml").string() + ": material.ior must be finite");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "inf.toml"); }), (dir / "inf.toml").string() + ": material.ior must be finite");
     std::ofstream(dir / "none.toml") << "[material]\nname = \"glass\"\n";
-    EXPECT_EQ(inputErrorOf([&] { cli::readMaterial(dir / "none.toml"); }), (dir / "none.toml").string() + ": material.ior is missing");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "none.toml"); }), (dir / "none.toml").string() + ": material.ior is missing");
 }

@@ -1,0 +1,46 @@
+#pragma once
+// The dry run: a program streamed to the simulated mill over the machine's
+// link (the Roland simulator for RML-1, grbl for G-code), and the stock after
+// what it executed (machine frame, top face z = 0, from the stock's lower-left
+// corner).
+
+#include <cstddef>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "caustic/pipeline/progress.h"
+#include "caustic/planner/cutter.h"
+#include "caustic/planner/heightmap.h"
+#include "caustic/planner/machine.h"
+#include "caustic/planner/stock.h"
+#include "caustic/postproc/canonical_move.h"
+#include "caustic/postproc/program_reader.h"
+
+namespace caustic::pipeline {
+
+struct DryRunOutcome {
+    planner::Heightmap milled;                   // `pixel_mm` pitch, machine frame
+    std::vector<postproc::CanonicalMove> moves;  // what the simulated mill executed
+    double pixel_mm = 0.0;
+    planner::Stock stock;
+    std::string tool;                  // the tool's name
+    postproc::Language language = postproc::Language::Rml1;
+    std::size_t commands = 0;          // of the program
+    double simulated_time_s = 0.0;     // link and machine, as streamed
+    double machine_time_s = 0.0;       // the machine's motion alone
+    double removed_mm3 = 0.0;
+    std::size_t overflow_bytes = 0;    // bytes the device's buffer could not take (0: the flow control held)
+    std::size_t peak_buffer_bytes = 0;
+};
+
+// Throws InputError for a pitch <= 0 or one that makes too many pixels, and
+// machine::JobError when the simulated mill stops the job.
+DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Machine& machine, const planner::Tool& tool,
+                     const planner::Stock& stock, double pixel_mm, const ProgressSink& progress = {});
+
+// milled.json's figures (without "program", which the caller names).
+nlohmann::json dryRunJson(const DryRunOutcome& outcome);
+
+
+}  // namespace caustic::pipeline

@@ -1,0 +1,54 @@
+#pragma once
+// The milling stages: a plan's toolpaths posted as a machine program (RML-1 or
+// G-code), read back as the machine would read it and timed pass by pass; and
+// what a run mills (the plan and both programs).
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "caustic/planner/machine.h"
+#include "caustic/planner/plan.h"
+#include "caustic/planner/stock.h"
+#include "caustic/planner/toolpath.h"
+#include "caustic/postproc/program.h"
+#include "caustic/postproc/program_estimate.h"
+#include "caustic/postproc/program_reader.h"
+
+namespace caustic::pipeline {
+
+// How a toolpath becomes a program (`caustic post`'s flags; postproc/post_options.h).
+struct PostOptions {
+    double merge_tolerance_mm = 0.0;  // one-sided merge of collinear cut points (mm)
+    double xy_slope_bound = 1.0;      // |grad z_tip| bound for the XY-rounding lift
+    double spinup_s = 2.0;            // dwell after the spindle starts (s)
+    bool compact = false;             // RML-1: no newline after each ';'
+};
+
+struct PostedProgram {
+    postproc::Program program;        // with its passes' estimates filled in
+    postproc::ParsedProgram parsed;   // the program as read back
+    postproc::ProgramEstimate estimate;
+};
+
+// The program of a toolpath in `language`, inside the envelope of `machine`
+// with `stock` on its table. Throws InputError for a coordinate outside the
+// envelope or the language's range.
+PostedProgram post(const planner::Toolpath& toolpath, const planner::Machine& machine, const planner::Stock& stock,
+                   postproc::Language language, const PostOptions& options = {});
+
+// Writes the program and its sidecar (postproc/program_io.h) and logs what they hold.
+void writePostedProgram(const std::filesystem::path& path, const PostedProgram& posted);
+
+// `caustic estimate --json`'s figures: per pass and in total, with the link's capacity.
+nlohmann::json estimateJson(const std::filesystem::path& program, postproc::Language language,
+                            const postproc::ParsedProgram& parsed, const postproc::ProgramEstimate& estimate);
+
+// What a run mills: the plan, and its program in both languages.
+struct MillOutcome {
+    planner::PlanOptions plan_options;
+    planner::Plan plan;
+    PostedProgram rml;
+    PostedProgram gcode;
+};
+
+}  // namespace caustic::pipeline

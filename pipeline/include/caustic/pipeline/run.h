@@ -1,0 +1,102 @@
+#pragma once
+// The whole flow of DESIGN.md on one picture (`caustic run`), stage by stage,
+// each stage's files written into a directory as it ends:
+//   design     design/      (pipeline/design.h's files)
+//   plan       plan/        (pipeline/plan_files.h)
+//   post       job.rml, job.nc (+ their .json sidecars)
+//   estimate   estimate-rml.json, estimate-gcode.json
+//   dry-run    milled.pfm (+ .json): the RML-1 program on the simulated mill
+//   as milled  milled-surface.pfm (+ .json): back in the optics frame, and its
+//              caustic report/milled-caustic.png
+//   focus      report/focus-0.8.png ... focus-1.2.png: the ideal lens's caustic
+//              at 0.8 ... 1.2 x D (the paper's Figure 13)
+//   report     the page's pictures in report/ (and stock.toml for a thicker block);
+//              the page itself (pipeline/run_report.h) is in the outcome
+//
+// A lens thicker than the job's stock is milled from a thicker block of the
+// same footprint (the next standard PMMA thickness that holds it: 10, 12, 15,
+// 20, 25, 30, 40 mm), with a warning; the paper's camera lens (14.6 mm of
+// relief on 3 mm of base) needs the 20 mm block.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "caustic/core/io/mesh_export.h"
+#include "caustic/core/lens/surface.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/pipeline/config/job_config.h"
+#include "caustic/pipeline/design.h"
+#include "caustic/pipeline/dry_run.h"
+#include "caustic/pipeline/mill.h"
+#include "caustic/pipeline/progress.h"
+#include "caustic/pipeline/step_clock.h"
+#include "caustic/planner/cutter.h"
+#include "caustic/planner/machine.h"
+#include "caustic/planner/stock.h"
+#include "caustic/planner/toolpath.h"
+
+namespace caustic::pipeline {
+
+// Everything a run reads, checked before any work.
+struct RunJob {
+    std::filesystem::path image;
+    std::optional<std::filesystem::path> job_file;  // empty: the built-in defaults (configs/jobs/paper.toml)
+    DesignJob design;
+    planner::Machine machine;
+    planner::Tool tool;    // with the job's stepovers
+    planner::Stock stock;  // the job's block
+};
+
+// Reads the job file and the machine, tool and stock files it names, and
+// checks them and the picture. Throws InputError for anything wrong.
+RunJob loadRunJob(const std::filesystem::path& image, const std::optional<std::filesystem::path>& job_file);
+
+// A relief shallower than this many machine steps is "too flat to mill": the
+// mill's z quantisation is then a large part of the optics (the paper gave up
+// on Finckh et al.'s 0.07 mm lens for that reason).
+constexpr double kTooFlatSteps = 10.0;
+
+// The standard PMMA block thickness (mm) that holds a lens `thickness_mm` thick.
+// Throws InputError above the thickest (40 mm).
+double standardStockThicknessMm(double thickness_mm);
+
+// The ideal lens's caustic with the wall at `factor` x D.
+struct FocusPoint {
+    double factor = 1.0;
+    double distance_mm = 0.0;
+    ImageComparison vs_target{};
+    std::string picture;  // report/focus-F.png
+};
+
+struct RunOutcome {
+    RunJob job;
+    DesignOutcome design;
+    MeshReport mesh;                     // of design/surface.<format>
+    double thickness_min_mm = 0.0, thickness_max_mm = 0.0;  // of the designed glass
+    planner::Stock stock;                // the block it is milled from: the job's, or a thicker one
+    bool stock_thickened = false;
+    MillOutcome mill;
+    DryRunOutcome dry_run;               // of job.rml
+    Surface milled;                      // the dry run's face in the optics frame
+    ImageComparison milled_vs_target{};  // its caustic against the target
+    ImageComparison milled_vs_ideal{};   // and against the designed surface's caustic
+    std::vector<FocusPoint> focus;
+    planner::Box3 tip_table_mm;          // where the tip goes (park and every move's end), table frame
+    std::vector<std::string> warnings;
+    std::vector<StepTime> steps;         // up to the report
+    double seconds = 0.0;                // up to the report
+    std::string html;                    // index.html
+};
+
+// Runs the stages into `dir` (which must exist, empty; a staging directory),
+// timing each on `clock` (design, plan, post, estimate, dry-run, simulate as
+// milled, focus strip, report). Throws InputError for what the stages reject.
+RunOutcome runJob(const RunJob& job, const std::filesystem::path& dir, StepClock& clock,
+                  const ProgressSink& progress = {});
+
+// run.json's figures.
+nlohmann::json runJson(const RunOutcome& outcome);
+
+}  // namespace caustic::pipeline

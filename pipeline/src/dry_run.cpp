@@ -1,0 +1,93 @@
+#include "caustic/pipeline/dry_run.h"
+
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
+#include "caustic/machine/device.h"
+#include "caustic/machine/device_link.h"
+#include "caustic/machine/grbl_device.h"
+#include "caustic/machine/roland_device.h"
+#include "caustic/machine/streamer.h"
+#include "caustic/planner/machine.h"
+#include "caustic/postproc/post_options.h"
+
+namespace caustic::pipeline {
+namespace {
+
+// The simulated mill of a language: grbl's own 128-byte buffer with character
+// counting, limited to the envelope around the stock; or a Roland with a buffer
+// that never fills (the link's speed is what matters here, not the handshake).
+std::unique_ptr<machine::Device> simulatedMill(postproc::Language language, const planner::Machine& m,
+                                               const planner::Stock& stock, const postproc::ReadOptions& read) {
+    if (language == postproc::Language::Gcode) {
+        machine::GrblDeviceOptions o;
+        o.limits_mm = postproc::envelopeInWorkFrame(m, stock);
+        o.floor_z_mm = -stock.thickness_mm;
+        return std::make_unique<machine::GrblDevice>(m, o, read);
+    }
+    machine::RolandDeviceOptions o;
+    o.buffer_bytes = 1 << 20;
+    return std::make_unique<machine::RolandDevice>(m, o, read);
+}
+
+}  // namespace
+
+DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Machine& m, const planner::Tool& tool,
+                     const planner::Stock& stock, double pixel_mm, const ProgressSink& progress) {
+    if (!(pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(pixel_mm));
+    postproc::ReadOptions read;
+    read.machine = m;
+    const int nx = static_cast<int>(std::ceil(stock.size_x_mm / pixel_mm - 1e-9));
+    const int ny = static_cast<int>(std::ceil(stock.size_y_mm / pixel_mm - 1e-9));
+    if (static_cast<double>(nx) * ny > 4e8) throw InputError("--pixel-mm " + std::to_string(pixel_mm) + " makes too many pixels");
+
+    const std::unique_ptr<machine::Device> device = simulatedMill(program.program.language, m, stock, read);
+    machine::SimulatedLink link(*device, planner::linkBytesPerSecond(m));
+    machine::StreamOptions o;
+    o.progress = [&](const machine::StreamProgress& p) {
+        progress.report("dry-run", p.total ? double(p.done) / p.total : 1.0,
+                        std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s) + " (machine)");
+    };
+    const machine::StreamResult r = machine::streamProgram(program, link, m, read, o);
+    progress.done();
+    const auto& executed = device->executed();
+
+    DryRunOutcome out;
+    const planner::Heightmap start(nx, ny, pixel_mm, 0.0, 0.0, 0.0);
+    out.milled = machine::milledStock(start, device->moves(), tool);
+    out.moves = device->moves();
+    out.pixel_mm = pixel_mm;
+    out.stock = stock;
+    out.tool = tool.name;
+    out.language = program.program.language;
+    out.commands = program.program.commands.size();
+    out.simulated_time_s = r.elapsed_s;
+    out.machine_time_s = executed.empty() ? 0.0 : executed.back().end_s - executed.front().start_s;
+    for (double z : out.milled.z_mm) out.removed_mm3 += (0.0 - z) * pixel_mm * pixel_mm;
+    out.overflow_bytes = device->overflowBytes();
+    out.peak_buffer_bytes = device->peakBufferBytes();
+    return out;
+}
+
+nlohmann::json dryRunJson(const DryRunOutcome& d) {
+    nlohmann::json j;
+    j["frame"] = "machine";
+    j["pixel_mm"] = d.pixel_mm;
+    j["origin_mm"] = {0.0, 0.0};
+    j["stock"] = {{"name", d.stock.name}, {"size_mm", {d.stock.size_x_mm, d.stock.size_y_mm}}, {"top_z_mm", 0.0}};
+    j["tool"] = d.tool;
+    j["commands"] = d.commands;
+    j["language"] = d.language == postproc::Language::Gcode ? "gcode" : "rml";
+    j["moves"] = d.moves.size();
+    j["simulated_time_s"] = d.simulated_time_s;
+    j["machine_time_s"] = d.machine_time_s;
+    j["removed_mm3"] = d.removed_mm3;
+    j["overflow_bytes"] = d.overflow_bytes;
+    j["peak_buffer_bytes"] = d.peak_buffer_bytes;
+    return j;
+}
+
+}  // namespace caustic::pipeline

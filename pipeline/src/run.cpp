@@ -1,0 +1,299 @@
+#include "caustic/pipeline/run.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/io/pfm.h"
+#include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
+#include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/plan_files.h"
+#include "caustic/pipeline/run_report.h"
+#include "caustic/planner/frame.h"
+#include "caustic/planner/plan.h"
+#include "json_figures.h"
+#include "run_pictures.h"
+
+namespace caustic::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The distances of the focus strip, in units of the design distance D (the paper's Figure 13).
+constexpr double kFocusFactors[] = {0.8, 0.9, 1.0, 1.1, 1.2};
+// Standard cast PMMA block thicknesses (mm).
+constexpr double kStockThicknessesMm[] = {10, 12, 15, 20, 25, 30, 40};
+
+std::string fmt2(double v, int decimals = 2) { return fmt::format("{:.{}f}", v, decimals); }
+
+struct Run {
+    RunOutcome& out;
+    const fs::path& dir;
+    const ProgressSink& progress;
+    void warn(const std::string& w) {
+        spdlog::warn("{}", w);
+        out.warnings.push_back(w);
+    }
+};
+
+// ---- 1. Design, and the block it is milled from.
+void designStage(Run& r) {
+    RunOutcome& o = r.out;
+    o.design = design(o.job.design, {o.job.image, std::nullopt}, r.progress);
+    o.mesh = writeDesignFiles(r.dir / "design", o.design);
+}
+
+void chooseStock(Run& r) {
+    RunOutcome& o = r.out;
+    const Surface& surface = o.design.assembly.surface;
+    const Assembly& a = o.design.assembly;
+    const planner::Machine& machine = o.job.machine;
+    float t_max = 0.0f, t_min = std::numeric_limits<float>::infinity();
+    for (float t : surface.thickness_mm) t_max = std::max(t_max, t), t_min = std::min(t_min, t);
+    o.thickness_min_mm = t_min;
+    o.thickness_max_mm = t_max;
+    o.stock = o.job.stock;
+    if (t_max > o.stock.thickness_mm) {
+        planner::Stock& stock = o.stock;
+        const double thick = standardStockThicknessMm(t_max);
+        r.warn(fmt::format("Deeper than the stock: the lens is {:.2f} mm thick ({:.2f} mm of relief on {:.2f} mm of base), "
+                           "more than the {:.0f} mm of the stock '{}'. It is planned, posted and dry-run on a {:.0f} mm "
+                           "block of the same {:.0f} x {:.0f} mm footprint instead: mount that block (stock.toml).",
+                           t_max, a.depth_range_mm, surface.base_thickness_mm, stock.thickness_mm, stock.name, thick,
+                           stock.size_x_mm, stock.size_y_mm));
+        stock.thickness_mm = thick;
+        stock.name = fmt::format("PMMA {:.0f} x {:.0f} x {:.0f}", stock.size_x_mm, stock.size_y_mm, thick);
+        planner::validate(stock, machine, "the thicker block");
+        o.stock_thickened = true;
+    }
+    if (a.depth_range_mm < kTooFlatSteps * machine.resolution_mm)
+        r.warn(fmt::format("Too flat to mill: the relief is {:.3f} mm deep, under {:.0f} of the machine's {:.2f} mm steps; "
+                           "the mill's quantisation will dominate the optics.",
+                           a.depth_range_mm, kTooFlatSteps, machine.resolution_mm));
+}
+
+// ---- 2. Plan: the part centred in the stock on the dry run's grid.
+void planStage(Run& r) {
+    RunOutcome& o = r.out;
+    const MillJob& mj = o.job.design.mill;
+    const Surface& surface = o.design.assembly.surface;
+    planner::PlanOptions& po = o.mill.plan_options;
+    po.axis = mj.axis[0];
+    po.zigzag = !mj.one_way;
+    po.tolerance_mm = mj.tolerance_mm;
+    po.margin_mm = mj.margin_mm;
+    const double px = mj.dry_run_pixel_mm;
+    po.offset_mm = Eigen::Vector2d(std::round(0.5 * (o.stock.size_x_mm - surface.widthMm()) / px) * px,
+                                   std::round(0.5 * (o.stock.size_y_mm - surface.heightMm()) / px) * px);
+    o.mill.plan = planner::planSurface(surface, o.job.machine, o.job.tool, o.stock, po, "design/surface.pfm",
+                                       r.progress.callback());
+    r.progress.done();
+    writePlanDirectory(r.dir / "plan", o.mill.plan, o.job.machine, o.job.tool, o.stock, po, "design/surface.pfm",
+                       surface.pixel_mm);
+}
+
+// ---- 3. Post both languages (post's defaults).
+void postStage(Run& r) {
+    RunOutcome& o = r.out;
+    const planner::Toolpath& toolpath = o.mill.plan.toolpath;
+    o.mill.rml = post(toolpath, o.job.machine, o.stock, postproc::Language::Rml1);
+    writePostedProgram(r.dir / "job.rml", o.mill.rml);
+    o.mill.gcode = post(toolpath, o.job.machine, o.stock, postproc::Language::Gcode);
+    writePostedProgram(r.dir / "job.nc", o.mill.gcode);
+}
+
+// ---- 4. Estimate them.
+void estimateStage(Run& r) {
+    const PostedProgram& rml = r.out.mill.rml;
+    const PostedProgram& gcode = r.out.mill.gcode;
+    writeFileAtomically(r.dir / "estimate-rml.json",
+                        estimateJson("job.rml", postproc::Language::Rml1, rml.parsed, rml.estimate).dump(2) + "\n");
+    writeFileAtomically(r.dir / "estimate-gcode.json",
+                        estimateJson("job.nc", postproc::Language::Gcode, gcode.parsed, gcode.estimate).dump(2) + "\n");
+    for (const auto& p : rml.estimate.passes)
+        if (!p.link_keeps_up)
+            r.warn(fmt::format("Link too slow: pass '{}' needs {:.0f} B/s at its peak, the link carries {:.0f} B/s; the "
+                               "mill waits for the cable ({} instead of {}).",
+                               p.name, p.peak_link_bytes_s, rml.estimate.link_capacity_bytes_s,
+                               hms(p.link_limited_time_s), hms(p.time_s)));
+}
+
+// ---- 5. Dry-run the RML-1 program on the simulated mill.
+void dryRunStage(Run& r) {
+    RunOutcome& o = r.out;
+    o.dry_run = dryRun(o.mill.rml.parsed, o.job.machine, o.job.tool, o.stock, o.job.design.mill.dry_run_pixel_mm,
+                       r.progress);
+    FloatMap map;
+    map.width = o.dry_run.milled.nx;
+    map.height = o.dry_run.milled.ny;
+    map.values.assign(o.dry_run.milled.z_mm.begin(), o.dry_run.milled.z_mm.end());
+    nlohmann::json j = dryRunJson(o.dry_run);
+    j["program"] = "job.rml";
+    writeFileAtomically(r.dir / "milled.pfm", encodePfm(map));
+    writeFileAtomically(r.dir / "milled.json", j.dump(2) + "\n");
+}
+
+// ---- 6. The as-milled surface back in the optics frame, and its caustic.
+void asMilledStage(Run& r) {
+    RunOutcome& o = r.out;
+    const Surface& surface = o.design.assembly.surface;
+    const double px = o.job.design.mill.dry_run_pixel_mm;
+    Surface grid = surface;  // the design's optics on the dry run's grid
+    grid.pixel_mm = px;
+    grid.nx = static_cast<int>(std::floor(surface.widthMm() / px + 1e-9));
+    grid.ny = static_cast<int>(std::floor(surface.heightMm() / px + 1e-9));
+    grid.thickness_mm.assign(static_cast<std::size_t>(grid.nx) * grid.ny, 0.0f);
+    o.milled = planner::opticsSurface(o.dry_run.milled, o.mill.plan.placement, grid);
+    writeSurface(r.dir / "milled-surface.pfm", o.milled);
+    const TraceResult trace = tracePhotons(o.milled, o.design.trace_options, r.progress.callback());
+    r.progress.done();
+    const Image& target = o.design.target.image;
+    o.milled_vs_target = compareToTarget(target, trace.irradiance);
+    o.milled_vs_ideal = compareToTarget(o.design.trace.irradiance, trace.irradiance);
+    writePngGrey8(r.dir / "report" / "milled-caustic.png", wallDisplay(trace.irradiance, target, surface.reflective));
+}
+
+// ---- 7. The focus strip: the ideal lens's caustic at 0.8 ... 1.2 D.
+void focusStage(Run& r) {
+    RunOutcome& o = r.out;
+    const Surface& surface = o.design.assembly.surface;
+    const Image& target = o.design.target.image;
+    for (double f : kFocusFactors) {
+        TraceOptions t = o.design.trace_options;
+        t.distance_mm = f * o.job.design.assembly.optics.distance_mm;
+        const TraceResult trace = tracePhotons(surface, t, r.progress.callback());
+        FocusPoint p{f, t.distance_mm, compareToTarget(target, trace.irradiance), fmt::format("report/focus-{:.1f}.png", f)};
+        writePngGrey8(r.dir / p.picture, wallDisplay(trace.irradiance, target, surface.reflective));
+        o.focus.push_back(p);
+    }
+    r.progress.done();
+}
+
+// Where the tip goes, on the table: the park position and every move's end.
+planner::Box3 tipBoxOnTable(const planner::Toolpath& path, const planner::Stock& stock) {
+    planner::Box3 box;
+    box.lo = {1e300, 1e300, 1e300};
+    box.hi = {-1e300, -1e300, -1e300};
+    auto extend = [&](const planner::Point3& m) {
+        const planner::Point3 t = planner::tableFromMachine(stock, m);
+        box.lo = {std::min(box.lo.x_mm, t.x_mm), std::min(box.lo.y_mm, t.y_mm), std::min(box.lo.z_mm, t.z_mm)};
+        box.hi = {std::max(box.hi.x_mm, t.x_mm), std::max(box.hi.y_mm, t.y_mm), std::max(box.hi.z_mm, t.z_mm)};
+        box.empty = false;
+    };
+    extend(path.park_mm);
+    for (const auto& pass : path.passes)
+        for (const auto& m : pass.moves) extend(m.to);
+    return box;
+}
+
+// ---- 8. The report's pictures and plots, and the page.
+void reportStage(Run& r, const StepClock& clock) {
+    RunOutcome& o = r.out;
+    writeRunPictures(r.dir, o);
+    if (o.stock_thickened)
+        writeFileAtomically(r.dir / "stock.toml",
+                            stockToml(o.stock, "Thicker than the job's stock '" + o.job.stock.name + "', which the lens (" +
+                                                   fmt2(o.thickness_max_mm) + " mm) does not fit."));
+    o.tip_table_mm = tipBoxOnTable(o.mill.plan.toolpath, o.stock);
+    o.steps = clock.steps();
+    o.seconds = clock.elapsedS();
+    const report::HtmlReport page = runReportPage(o);
+    o.html = report::renderHtml(page);
+    for (const std::string& src : report::imageSources(page))
+        if (!fs::exists(r.dir / src)) throw std::logic_error("the report shows a missing picture: " + src);
+}
+
+}  // namespace
+
+double standardStockThicknessMm(double t) {
+    for (double s : kStockThicknessesMm)
+        if (t <= s) return s;
+    throw InputError("the lens is " + fmt2(t) + " mm thick, more than the thickest stock block (" +
+                     fmt2(kStockThicknessesMm[std::size(kStockThicknessesMm) - 1], 0) + " mm)");
+}
+
+RunJob loadRunJob(const fs::path& image, const std::optional<fs::path>& job_file) {
+    RunJob j;
+    j.image = image;
+    j.job_file = job_file;
+    j.design = loadDesignJob(job_file);
+    const MillJob& mj = j.design.mill;
+    j.machine = mj.machine.empty() ? planner::Machine{} : readMachine(mj.machine);
+    j.tool = mj.tool.empty() ? planner::Tool{} : readTool(mj.tool);
+    if (mj.draft_stepover_mm) j.tool.draft.stepover_mm = *mj.draft_stepover_mm;
+    if (mj.fine_stepover_mm) j.tool.fine.stepover_mm = *mj.fine_stepover_mm;
+    planner::validate(j.tool, mj.tool.empty() ? std::string("the built-in tool") : mj.tool.string());
+    j.stock = mj.stock.empty() ? planner::Stock{} : readStock(mj.stock, j.machine);
+    const std::string where = job_file ? job_file->string() : std::string("the job");
+    const double steps = mj.dry_run_pixel_mm / j.machine.resolution_mm;
+    if (std::abs(steps - std::round(steps)) > 1e-6)
+        throw InputError(where + ": dry_run.pixel_mm = " + fmt2(mj.dry_run_pixel_mm, 4) +
+                         " must be a whole number of the machine's " + fmt2(j.machine.resolution_mm, 4) + " mm steps");
+    (void)loadLuminance(image);  // a bad picture fails here, not after a minute
+    return j;
+}
+
+RunOutcome runJob(const RunJob& job, const fs::path& dir, StepClock& clock, const ProgressSink& progress) {
+    RunOutcome out;
+    out.job = job;
+    Run r{out, dir, progress};
+    fs::create_directories(dir / "report");
+    auto step = [&](const char* name, auto&& stage) {
+        clock.begin(name);
+        stage();
+        clock.end();
+    };
+    step("design", [&] { designStage(r); });
+    chooseStock(r);
+    step("plan", [&] { planStage(r); });
+    step("post", [&] { postStage(r); });
+    step("estimate", [&] { estimateStage(r); });
+    step("dry-run", [&] { dryRunStage(r); });
+    step("simulate as milled", [&] { asMilledStage(r); });
+    step("focus strip", [&] { focusStage(r); });
+    step("report", [&] { reportStage(r, clock); });
+    out.steps = clock.steps();  // run.json's, with the report's
+    return out;
+}
+
+nlohmann::json runJson(const RunOutcome& o) {
+    const RunJob& job = o.job;
+    nlohmann::json rj;
+    rj["image"] = job.image.string();
+    rj["job"] = job.job_file ? job.job_file->string() : "";
+    rj["machine"] = job.machine.name;
+    rj["tool"] = job.tool.name;
+    rj["stock"] = {{"name", o.stock.name},
+                   {"size_mm", {o.stock.size_x_mm, o.stock.size_y_mm, o.stock.thickness_mm}},
+                   {"thickened", o.stock_thickened},
+                   {"job_stock", job.stock.name}};
+    rj["warnings"] = o.warnings;
+    rj["metrics"] = {{"caustic_vs_target", comparisonJson(o.design.metrics.caustic_vs_target)},
+                     {"milled_vs_target", comparisonJson(o.milled_vs_target)},
+                     {"milled_vs_ideal_ssim", o.milled_vs_ideal.ssim}};
+    nlohmann::json fj = nlohmann::json::array();
+    for (const FocusPoint& f : o.focus)
+        fj.push_back({{"factor", f.factor}, {"distance_mm", f.distance_mm}, {"ssim", f.vs_target.ssim}, {"file", f.picture}});
+    rj["focus"] = fj;
+    rj["estimate_s"] = {{"planner", o.mill.plan.estimate.time_s},
+                        {"rml", o.mill.rml.estimate.time_s},
+                        {"gcode", o.mill.gcode.estimate.time_s},
+                        {"rml_with_link", o.mill.rml.estimate.link_limited_time_s},
+                        {"dry_run_simulated", o.dry_run.simulated_time_s}};
+    rj["dry_run_pixel_mm"] = job.design.mill.dry_run_pixel_mm;
+    nlohmann::json steps = nlohmann::json::array();
+    for (const StepTime& s : o.steps) steps.push_back({{"step", s.name}, {"seconds", s.seconds}, {"peak_rss_mb", s.peak_rss_mb}});
+    rj["steps"] = steps;
+    rj["seconds"] = o.seconds;
+    rj["peak_rss_mb"] = peakRssMb();
+    return rj;
+}
+
+}  // namespace caustic::pipeline

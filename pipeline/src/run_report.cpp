@@ -1,0 +1,249 @@
+#include "caustic/pipeline/run_report.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "caustic/core/util/format.h"
+#include "caustic/pipeline/run.h"
+
+namespace caustic::pipeline {
+namespace {
+
+using report::HtmlFigures;
+using report::HtmlParagraph;
+using report::HtmlRow;
+using report::HtmlSection;
+using report::HtmlTable;
+
+constexpr int kWallPx = 300;  // the wall pictures' shown width
+
+std::string fmt2(double v, int decimals = 2) { return fmt::format("{:.{}f}", v, decimals); }
+std::string psnrText(double db) { return std::isfinite(db) ? fmt2(db) + " dB" : std::string("inf"); }
+
+HtmlSection decompositionSection(const RunOutcome& o) {
+    const DesignOutcome& d = o.design;
+    const DesignMetrics& m = d.metrics;
+    const std::size_t kernels = d.decomposition.mixture.gaussians.size();
+    HtmlSection s{"decomposition", "Target and mixture", {}};
+    s.blocks.push_back(HtmlFigures{{
+        {"report/target.png", fmt::format("The target: {} x {} pixels, {:.1f} x {:.1f} mm on the wall.",
+                                          d.target.image.width, d.target.image.height, d.target.width_mm, d.target.height_mm),
+         kWallPx},
+        {"design/mixture-ellipses.png", fmt::format("The {} kernels at one standard deviation.", kernels), kWallPx},
+        {"design/mixture-render.png",
+         fmt::format("The mixture's light: PSNR {:.2f} dB, SSIM {:.3f} against the target.",
+                     std::isfinite(m.mixture_vs_target.psnr_db) ? m.mixture_vs_target.psnr_db : INFINITY,
+                     m.mixture_vs_target.ssim),
+         kWallPx},
+    }});
+    s.blocks.push_back(HtmlFigures{{{"report/em.svg",
+                                     "The EM's log-likelihood per iteration (the last point: the final kernels); it "
+                                     "never decreases.",
+                                     0},
+                                    {"report/anneal.svg",
+                                     fmt::format("The annealing's energy per sweep ({} of {} swaps kept).",
+                                                 d.assembly.anneal.accepted, d.assembly.anneal.proposals),
+                                     0}}});
+    return s;
+}
+
+HtmlSection surfaceSection(const RunOutcome& o) {
+    const Assembly& a = o.design.assembly;
+    const Surface& surface = a.surface;
+    HtmlSection s{"surface", "The surface", {}};
+    s.blocks.push_back(HtmlFigures{{
+        {"report/relief.png", "The milled face as a shaded relief (light from the upper left), optics frame, +y up.", 400},
+        {"report/heightmap.png",
+         fmt::format("Glass thickness T: {:.2f} to {:.2f} mm.", o.thickness_min_mm, o.thickness_max_mm), 400},
+        {"report/heightmap-scale.svg", "T (mm)", 0},
+    }});
+    s.blocks.push_back(HtmlParagraph{fmt::format(
+        "{} x {} samples of {} mm; relief {:.3f} mm deep on {:.2f} mm of base; steepest slope {:.2f}. Files: "
+        "design/surface.pfm (+ .json, .png), design/surface.{}.",
+        surface.nx, surface.ny, surface.pixel_mm, a.depth_range_mm, surface.base_thickness_mm, a.steepest_slope,
+        o.job.design.mesh_format)});
+    return s;
+}
+
+HtmlSection causticSection(const RunOutcome& o) {
+    const DesignMetrics& m = o.design.metrics;
+    HtmlSection s{"caustic", "The caustic: target, ideal surface, as milled", {}};
+    s.blocks.push_back(HtmlFigures{{
+        {"report/target.png", "The target.", kWallPx},
+        {"design/caustic.png",
+         fmt::format("The designed surface's caustic: SSIM {:.3f} against the target, {:.3f} against the mixture.",
+                     m.caustic_vs_target.ssim, m.caustic_vs_mixture.ssim),
+         kWallPx},
+        {"report/milled-caustic.png",
+         fmt::format("As milled (the dry run's stock at {} mm, back in the optics frame): SSIM {:.3f} against the "
+                     "target, {:.3f} against the ideal caustic.",
+                     o.job.design.mill.dry_run_pixel_mm, o.milled_vs_target.ssim, o.milled_vs_ideal.ssim),
+         kWallPx},
+    }});
+    return s;
+}
+
+HtmlSection focusSection(const RunOutcome& o) {
+    HtmlSection s{"focus", "In and out of focus (the paper's Figure 13)", {}};
+    HtmlFigures strip;
+    for (const FocusPoint& f : o.focus)
+        strip.images.push_back(
+            {f.picture, fmt::format("{:.1f} D = {:.0f} mm: SSIM {:.3f}", f.factor, f.distance_mm, f.vs_target.ssim), 220});
+    s.blocks.push_back(strip);
+    s.blocks.push_back(HtmlFigures{{{"report/focus.svg", "Agreement with the target against the wall's distance.", 0}}});
+    return s;
+}
+
+HtmlSection metricsSection(const RunOutcome& o) {
+    const DesignMetrics& m = o.design.metrics;
+    const Assembly& a = o.design.assembly;
+    const planner::Plan& plan = o.mill.plan;
+    HtmlSection s{"metrics", "Metrics", {}};
+    HtmlTable t{{"quantity", "value"}, {}};
+    auto row = [&](std::string k, std::string v) { t.rows.push_back({{std::move(k), std::move(v)}}); };
+    row("mixture vs target: PSNR / SSIM", psnrText(m.mixture_vs_target.psnr_db) + " / " + fmt2(m.mixture_vs_target.ssim, 3));
+    row("caustic vs target: PSNR / SSIM", psnrText(m.caustic_vs_target.psnr_db) + " / " + fmt2(m.caustic_vs_target.ssim, 3));
+    row("caustic vs mixture: SSIM", fmt2(m.caustic_vs_mixture.ssim, 3));
+    row("as milled vs target: PSNR / SSIM", psnrText(o.milled_vs_target.psnr_db) + " / " + fmt2(o.milled_vs_target.ssim, 3));
+    row("as milled vs ideal caustic: SSIM", fmt2(o.milled_vs_ideal.ssim, 3));
+    row("light inside the target", fmt2(100.0 * m.caustic_flux_inside_fraction) + " %");
+    row("total internal reflection", fmt2(100.0 * m.total_internal_reflection_fraction, 3) + " %");
+    row("relief depth", fmt2(a.depth_range_mm, 3) + " mm");
+    row("thickness", fmt2(o.thickness_min_mm) + " to " + fmt2(o.thickness_max_mm) + " mm");
+    row("steepest slope", fmt2(a.steepest_slope, 3));
+    row("border step after levelling (RMS)", fmt2(a.border_step_mm, 4) + " mm");
+    row("mesh: triangles, largest gap", std::to_string(o.mesh.triangles) + ", " + fmt2(o.mesh.max_deviation_mm, 4) + " mm");
+    row("photons per picture", std::to_string(m.photons));
+    for (std::size_t k = 0; k < plan.figures.size(); ++k)
+        row("simulated " + plan.toolpath.passes[k].name + " pass: gouge / residual max",
+            fmt2(plan.figures[k].max_gouge_mm, 6) + " / " + fmt2(plan.figures[k].max_residual_mm, 4) + " mm");
+    s.blocks.push_back(t);
+    return s;
+}
+
+HtmlSection toolpathSection(const RunOutcome& o) {
+    const planner::Plan& plan = o.mill.plan;
+    const postproc::ProgramEstimate& re_all = o.mill.rml.estimate;
+    const postproc::ProgramEstimate& ge_all = o.mill.gcode.estimate;
+    const planner::Machine& machine = o.job.machine;
+    HtmlSection s{"toolpaths", "Toolpaths, programs and time", {}};
+    HtmlFigures previews;
+    for (const auto& pass : plan.toolpath.passes)
+        previews.images.push_back({"plan/" + pass.name + ".png",
+                                   fmt::format("The stock after the {} pass ({} mm stepover along {}), as the "
+                                               "planner's removal simulation mills it, machine frame, +Y up.",
+                                               pass.name, pass.stepover_mm, std::string(1, pass.raster_axis)),
+                                   360});
+    previews.images.push_back({"report/milled-relief.png",
+                               fmt::format("The dry run's as-milled face ({} mm pixels) in the optics frame.",
+                                           o.job.design.mill.dry_run_pixel_mm),
+                               360});
+    s.blocks.push_back(previews);
+    HtmlTable t{{"pass", "moves", "cut (m)", "planner estimate", "RML-1 program", "G-code program", "with the link (RML-1)"},
+                {}};
+    for (std::size_t k = 0; k < plan.estimate.passes.size() && k < re_all.passes.size(); ++k) {
+        const auto& pe = plan.estimate.passes[k];
+        const auto& re = re_all.passes[k];
+        const double ge = k < ge_all.passes.size() ? ge_all.passes[k].time_s : std::nan("");
+        t.rows.push_back({{pe.name, std::to_string(re.moves), fmt2(re.cut_mm / 1000.0, 1), hms(pe.time_s), hms(re.time_s),
+                           hms(ge), hms(re.link_limited_time_s)}});
+    }
+    t.rows.push_back({{"total", "", fmt2(re_all.cut_mm / 1000.0, 1), hms(plan.estimate.time_s), hms(re_all.time_s),
+                       hms(ge_all.time_s), hms(re_all.link_limited_time_s)}});
+    s.blocks.push_back(HtmlParagraph{
+        fmt::format("Time per pass (h:mm:ss). The trapezoidal model uses the machine file's acceleration ({} mm/s^2) "
+                    "and junction deviation ({} mm), unverified for the {}. The dry run on the simulated mill took "
+                    "{} of simulated time (link and machine).",
+                    machine.acceleration_mm_s2, machine.junction_deviation_mm, machine.name,
+                    hms(o.dry_run.simulated_time_s))});
+    s.blocks.push_back(t);
+    HtmlTable link{{"pass", "bytes", "needs on average (B/s)", "needs at its peak (B/s)", "the link carries (B/s)",
+                    "keeps up"},
+                   {}};
+    for (const auto& p : re_all.passes)
+        link.rows.push_back({{p.name, fmt2(p.bytes, 0), fmt2(p.link_bytes_s, 0), fmt2(p.peak_link_bytes_s, 0),
+                              fmt2(re_all.link_capacity_bytes_s, 0), p.link_keeps_up ? "yes" : "NO"},
+                             !p.link_keeps_up});
+    s.blocks.push_back(HtmlParagraph{fmt::format("The link-rate check of job.rml at {} baud, {} bits a byte:",
+                                                 machine.baud_rate, machine.frame_bits)});
+    s.blocks.push_back(link);
+    s.blocks.push_back(HtmlParagraph{fmt::format(
+        "Programs: job.rml (RML-1, {} bytes, {} commands) and job.nc (G-code, {} bytes, {} commands), each with its "
+        "sidecar; toolpaths in plan/.",
+        o.mill.rml.program.text.size(), o.mill.rml.program.commands.size(), o.mill.gcode.program.text.size(),
+        o.mill.gcode.program.commands.size())});
+    return s;
+}
+
+RunCheck envelopeCheck(const RunOutcome& o) {
+    const planner::Box3& b = o.tip_table_mm;
+    const planner::Machine& m = o.job.machine;
+    constexpr double eps = 1e-9;
+    const bool inside = !b.empty && b.lo.x_mm >= -eps && b.lo.y_mm >= -eps && b.lo.z_mm >= -eps &&
+                        b.hi.x_mm <= m.envelope_x_mm + eps && b.hi.y_mm <= m.envelope_y_mm + eps &&
+                        b.hi.z_mm <= m.envelope_z_mm + eps;
+    return {"inside the envelope", inside,
+            fmt::format("{}: the tip (park position and every move's end) spans x {:.2f}..{:.2f}, y {:.2f}..{:.2f}, "
+                        "z {:.2f}..{:.2f} mm on the table; the envelope is 0..{} x 0..{} x 0..{} mm",
+                        inside ? "yes" : "NO", b.lo.x_mm, b.hi.x_mm, b.lo.y_mm, b.hi.y_mm, b.lo.z_mm, b.hi.z_mm,
+                        m.envelope_x_mm, m.envelope_y_mm, m.envelope_z_mm)};
+}
+
+}  // namespace
+
+std::vector<RunCheck> runChecks(const RunOutcome& o) {
+    const planner::Machine& machine = o.job.machine;
+    const double depth = o.design.assembly.depth_range_mm;
+    const auto& figures = o.mill.plan.figures;
+    std::vector<RunCheck> checks;
+    checks.push_back({"lens fits the stock", !o.stock_thickened,
+                      o.stock_thickened ? fmt::format("NO: {:.2f} mm in the job's {:.0f} mm stock; planned on {:.0f} mm "
+                                                      "(stock.toml)",
+                                                      o.thickness_max_mm, o.job.stock.thickness_mm, o.stock.thickness_mm)
+                                        : fmt::format("yes: {:.2f} mm in {:.0f} mm", o.thickness_max_mm, o.stock.thickness_mm)});
+    const bool deep = !(depth < kTooFlatSteps * machine.resolution_mm);
+    checks.push_back({"deep enough to mill", deep,
+                      fmt::format("{}: {:.3f} mm of relief, {:.0f} steps of {} mm", deep ? "yes" : "NO", depth,
+                                  depth / machine.resolution_mm, machine.resolution_mm)});
+    checks.push_back(envelopeCheck(o));
+    bool link_ok = true;
+    for (const auto& p : o.mill.rml.estimate.passes) link_ok = link_ok && p.link_keeps_up;
+    checks.push_back({"the link keeps up", link_ok, link_ok ? "yes, every pass" : "NO (see the link-rate check)"});
+    const bool no_gouge = figures.empty() || figures.back().max_gouge_mm <= 1e-6;
+    checks.push_back({"no gouge in the simulation", no_gouge,
+                      figures.empty() ? "not simulated"
+                                      : fmt::format("{}: deepest cut below the target {:.2e} mm", no_gouge ? "yes" : "NO",
+                                                    figures.back().max_gouge_mm)});
+    return checks;
+}
+
+report::HtmlReport runReportPage(const RunOutcome& o) {
+    const DesignOutcome& d = o.design;
+    const Surface& surface = d.assembly.surface;
+    const RunJob& job = o.job;
+    report::HtmlReport page;
+    page.title = "caustic run: " + job.image.filename().string();
+    page.subtitle = fmt::format(
+        "{} kernels, {} x {} patches of {} mm ({:.1f} x {:.1f} mm lens), D = {:.0f} mm, index {:.3f}; {} with the {}, "
+        "from {}. Job: {}.",
+        d.decomposition.mixture.gaussians.size(), d.assembly.grid.cols, d.assembly.grid.rows, job.design.assembly.patch_mm,
+        surface.widthMm(), surface.heightMm(), job.design.assembly.optics.distance_mm, surface.ior, job.machine.name,
+        job.tool.name, o.stock.name,
+        job.job_file ? job.job_file->string() : std::string("the built-in defaults (configs/jobs/paper.toml)"));
+    page.warnings = o.warnings;
+    page.sections = {decompositionSection(o), surfaceSection(o), causticSection(o), focusSection(o),
+                     metricsSection(o), toolpathSection(o)};
+    HtmlSection checks{"checks", "Checks", {}};
+    HtmlTable t{{"check", "result"}, {}};
+    for (const RunCheck& c : runChecks(o)) t.rows.push_back({{c.name, c.detail}, !c.pass});
+    checks.blocks.push_back(t);
+    page.sections.push_back(checks);
+    std::string timing;
+    for (const StepTime& st : o.steps) timing += fmt::format("{} {:.1f} s; ", st.name, st.seconds);
+    page.footer = fmt::format("caustic run: {}total {:.1f} s, peak memory {:.0f} MB. Machine-readable: run.json.", timing,
+                              o.seconds, peakRssMb());
+    return page;
+}
+
+}  // namespace caustic::pipeline
