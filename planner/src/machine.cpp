@@ -2,10 +2,33 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
+#include <utility>
 
 #include "caustic/core/util/error.h"
 
 namespace caustic::planner {
+
+double programStepMm(const Machine& m, bool rml) { return rml ? 1.0 / static_cast<double>(m.rml_steps_per_mm) : m.resolution_mm; }
+
+namespace {
+// The smallest common multiple of two steps (mm), in whole picometres; `unit` when none up to 0.1 mm.
+double commonStep(double unit, double mechanical) {
+    if (!(mechanical > 0.0)) return unit;
+    constexpr double kPm = 1e9;  // picometres per mm
+    const double a = std::round(unit * kPm), b = std::round(mechanical * kPm);
+    if (a < 1.0 || b < 1.0 || std::abs(a - unit * kPm) > 1e-3 * a || std::abs(b - mechanical * kPm) > 1e-3 * b) return unit;
+    const auto ia = static_cast<long long>(a), ib = static_cast<long long>(b);
+    const long long l = ia / std::gcd(ia, ib) * ib;
+    if (l > static_cast<long long>(0.1 * kPm)) return unit;
+    return static_cast<double>(l / ia) * unit;  // a whole number of program units, exactly as the writer counts them
+}
+}  // namespace
+
+Lattice machineLattice(const Machine& m, bool rml) {
+    const double unit = programStepMm(m, rml);
+    return {commonStep(unit, m.mechanical_step_xy_mm), commonStep(unit, m.mechanical_step_z_mm)};
+}
 
 double linkBytesPerSecond(const Machine& m) { return static_cast<double>(m.baud_rate) / m.frame_bits; }
 
@@ -37,6 +60,9 @@ void validate(const Machine& m, const std::string& what) {
     positive(what, "envelope_z_mm", m.envelope_z_mm);
     positive(what, "resolution_mm", m.resolution_mm);
     positive(what, "repeatability_mm", m.repeatability_mm);
+    for (const auto& [key, v] : {std::pair<const char*, double>{"mechanical_step_xy_mm", m.mechanical_step_xy_mm},
+                                 {"mechanical_step_z_mm", m.mechanical_step_z_mm}})
+        if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(what + ": " + key + " must be >= 0, got " + std::to_string(v));
     positive(what, "max_feed_xy_mm_s", m.max_feed_xy_mm_s);
     positive(what, "max_feed_z_mm_s", m.max_feed_z_mm_s);
     positive(what, "rapid_xy_mm_s", m.rapid_xy_mm_s);

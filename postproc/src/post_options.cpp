@@ -12,7 +12,7 @@ planner::Box3 envelopeInWorkFrame(const planner::Machine& m, const planner::Stoc
 }
 
 double machineStepMm(const planner::Machine& m, bool rml) {
-    return rml ? 1.0 / static_cast<double>(m.rml_steps_per_mm) : m.resolution_mm;
+    return planner::programStepMm(m, rml);
 }
 
 }  // namespace caustic::postproc

@@ -42,6 +42,8 @@ TEST(MachineConfig, ShippedFilesEqualTheBuiltInDefaults) {
     EXPECT_EQ(m.rml_rc_min, d.rml_rc_min);
     EXPECT_EQ(m.rml_rc_max, d.rml_rc_max);
     EXPECT_EQ(m.safe_z_mm, d.safe_z_mm);
+    EXPECT_EQ(m.mechanical_step_xy_mm, d.mechanical_step_xy_mm);
+    EXPECT_EQ(m.mechanical_step_z_mm, d.mechanical_step_z_mm);
 
     const planner::Tool t = pipeline::readTool(kConfigs / "tools/c2-171-010k.toml");
     const planner::Tool dt;
@@ -69,6 +71,20 @@ TEST(MachineConfig, ShippedFilesEqualTheBuiltInDefaults) {
     EXPECT_EQ(s.thickness_mm, ds.thickness_mm);
     EXPECT_EQ(s.table_x_mm, ds.table_x_mm);
     EXPECT_EQ(s.table_y_mm, ds.table_y_mm);
+}
+
+TEST(MachineConfig, EveryShippedMachineLoadsWithItsLattice) {
+    for (const auto& e : std::filesystem::directory_iterator(kConfigs / "machines"))
+        EXPECT_NO_THROW(pipeline::readMachine(e.path())) << e.path();
+    // The EGX-600: RML-1 and G-code at 0.01 mm over a 0.0025 mm drive step.
+    const planner::Machine egx = pipeline::readMachine(kConfigs / "machines/egx-600.toml");
+    EXPECT_DOUBLE_EQ(planner::machineLattice(egx, true).xy_mm, 0.01);
+    EXPECT_DOUBLE_EQ(planner::machineLattice(egx, false).z_mm, 0.01);
+    // The grbl mill: G-code at 0.001 mm, but it stands only on its 0.004 mm steps.
+    const planner::Machine grbl = pipeline::readMachine(kConfigs / "machines/grbl-250.toml");
+    EXPECT_EQ(grbl.language, "gcode");
+    EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, false).xy_mm, 0.004);
+    EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, false).z_mm, 0.004);
 }
 
 TEST(MachineConfig, EveryShippedToolAndStockLoads) {

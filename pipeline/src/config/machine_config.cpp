@@ -41,6 +41,8 @@ planner::Machine readMachine(const std::filesystem::path& path) {
     r.read("envelope_z_mm", m.envelope_z_mm);
     r.read("resolution_mm", m.resolution_mm);
     r.read("repeatability_mm", m.repeatability_mm);
+    r.read("mechanical_step_xy_mm", m.mechanical_step_xy_mm);
+    r.read("mechanical_step_z_mm", m.mechanical_step_z_mm);
     r.read("max_feed_xy_mm_s", m.max_feed_xy_mm_s);
     r.read("max_feed_z_mm_s", m.max_feed_z_mm_s);
     r.read("rapid_xy_mm_s", m.rapid_xy_mm_s);

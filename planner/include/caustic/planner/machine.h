@@ -20,6 +20,12 @@ struct Machine {
     double envelope_z_mm = 42.0;
     double resolution_mm = 0.01;      // software resolution: one RML step (mm)
     double repeatability_mm = 0.05;   // repeat accuracy (mm), for reports only
+    // The drive's own step (mm): where the machine can actually stand. A
+    // commanded point is rounded to it; between two points the machine moves
+    // straight at this step. 0: not known, taken as the program's unit.
+    // The EGX-600's is UNVERIFIED (0.0025 mm recalled from its brochure; a test cut settles it).
+    double mechanical_step_xy_mm = 0.0025;
+    double mechanical_step_z_mm = 0.0025;
 
     // Speeds. The EGX-600's limits are from its brochure as remembered, unverified.
     double max_feed_xy_mm_s = 100.0;  // fastest XY feed a V / VS command may ask for (mm/s), unverified
@@ -49,6 +55,19 @@ struct Machine {
     double safe_z_mm = 5.0;  // retract height above the stock's top face for rapids (mm)
 };
 
+// The lattice a program for this machine can put a vertex on, per axis (mm):
+// the smallest step that is a whole number of the language's unit (RML-1:
+// 1 / rml_steps_per_mm; G-code: resolution_mm) and of the mechanical step, so
+// that a commanded point is where the machine stands. When the two have no
+// common multiple up to 0.1 mm (or no mechanical step is given), the program's unit.
+struct Lattice {
+    double xy_mm = 0.01;
+    double z_mm = 0.01;
+};
+Lattice machineLattice(const Machine& machine, bool rml);
+// The program's unit of a language (mm): 1 / rml_steps_per_mm for RML-1, resolution_mm for G-code.
+double programStepMm(const Machine& machine, bool rml);
+
 // Bytes per second the serial link carries: baud_rate / frame_bits (960 at 9600 8N1).
 double linkBytesPerSecond(const Machine& machine);
 
@@ -59,7 +78,7 @@ int rmlSpindleCode(const Machine& machine, double rpm);
 double rpmFromRmlSpindleCode(const Machine& machine, int code);
 
 // Throws InputError naming `what` for a machine that cannot be: an envelope,
-// resolution, speed, acceleration or baud rate <= 0, a junction deviation < 0,
+// resolution, speed, acceleration or baud rate <= 0, a junction deviation or mechanical step < 0,
 // an empty or inverted RML or spindle range, a language other than "rml" or "gcode".
 void validate(const Machine& machine, const std::string& what);
 
