@@ -39,7 +39,7 @@ pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_package(OpenMesh REQUIRED CONFIG)
 
 add_subdirectory(core)
-# The modules below core, in DESIGN.md's order; each uses only those above it.
+# The modules below core, in docs/architecture.md's order; each uses only those above it.
 foreach(module planner postproc machine report)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

@@ -1,5 +1,5 @@
 // The EM's candidate search: our uniform grid of kernel bounding boxes against a
-// CGAL kd-tree over the kernel means (OPTICS.md §3 asks which is faster).
+// CGAL kd-tree over the kernel means (docs/optics.md §3 asks which is faster).
 //
 //   bench_em_index [IMAGE]
 //

@@ -1,8 +1,8 @@
-// Time to design one micropatch (OPTICS.md §4), printed as Markdown.
+// Time to design one micropatch (docs/optics.md §4), printed as Markdown.
 //
 //   bench_micropatch
 //
-// The OPTICS.md prototype: 140 x 140 facets, a = 2.8 mm, D = 250 mm, ior 1.49,
+// The docs/optics.md prototype: 140 x 140 facets, a = 2.8 mm, D = 250 mm, ior 1.49,
 // mu = (5, -3) mm, Sigma = [[1.44, 0.3], [0.3, 0.36]] mm^2. Open loop (the
 // paper's design: mapping, normals, integration, two re-aims) and with the
 // default moment correction (a trace, then a second design); also the gradient

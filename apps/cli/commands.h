@@ -1,5 +1,5 @@
 #pragma once
-// The `caustic` command line: subcommands that map onto DESIGN.md's arrows.
+// The `caustic` command line: subcommands that map onto docs/architecture.md's arrows.
 
 namespace caustic::cli {
 

@@ -1,5 +1,5 @@
 #pragma once
-// `caustic run IMAGE -o OUTDIR [--job F]`: the whole flow of DESIGN.md on one
+// `caustic run IMAGE -o OUTDIR [--job F]`: the whole flow of docs/architecture.md on one
 // picture (pipeline/run.h: design, plan, post, estimate, dry-run, as milled,
 // focus strip, report), on the paper's defaults unless the job says otherwise;
 // OUTDIR/index.html is the report, OUTDIR/run.json its figures.

@@ -140,7 +140,7 @@ TEST(DesignCommand, BadJobsAreOneLineAndWriteNothing) {
     EXPECT_FALSE(std::filesystem::exists(dir / "air"));
 }
 
-// DESIGN.md's frame test for what people see: letter-f.png reads as an F in
+// docs/architecture.md's frame test for what people see: letter-f.png reads as an F in
 // caustic.png, for a lens and for a mirror (whose wall is seen facing +z, so its
 // picture is laid mirrored and shown mirrored back; target.h).
 TEST(DesignCommand, CausticPictureReadsAsTheFForALensAndForAMirror) {

@@ -50,7 +50,7 @@ double sumOf(const FloatMap& map) {
     return s;
 }
 
-// OPTICS.md §4's prototype kernel, as `caustic patch` designs it (140 facets,
+// docs/optics.md §4's prototype kernel, as `caustic patch` designs it (140 facets,
 // 2.8 mm, 250 mm), traced onto a 10 x 8 mm wall in 0.1 mm pixels.
 class CliSimulatePatch : public ::testing::Test {
   protected:
@@ -93,7 +93,7 @@ TEST_F(CliSimulatePatch, ThrowsTheKernelAndItsFilesAgree) {
     EXPECT_EQ(j["wall"]["ny"], 80);
     EXPECT_DOUBLE_EQ(j["distance_mm"].get<double>(), 250.0);
 
-    // The landing moments are the kernel's (OPTICS.md §4's level).
+    // The landing moments are the kernel's (docs/optics.md §4's level).
     Eigen::Matrix2d cov;
     cov << 1.44, 0.3, 0.3, 0.36;
     const Eigen::Vector2d mean(5.0, -3.0);

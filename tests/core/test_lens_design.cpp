@@ -49,7 +49,7 @@ SmallLens designSmallLens(const std::string& image, AssemblyMode mode, bool refl
 
 }  // namespace
 
-// DESIGN.md: the F of letter-f.png comes out an F on the simulated wall, not
+// docs/architecture.md: the F of letter-f.png comes out an F on the simulated wall, not
 // its mirror image (nor upside down).
 TEST(LensDesign, TheLetterFComesOutAnF) {
     const SmallLens lens = designSmallLens("examples/letter-f.png", AssemblyMode::patches);

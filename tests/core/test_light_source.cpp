@@ -1,4 +1,4 @@
-// A light source with a size (OPTICS.md §8): the tracer's source_deg against
+// A light source with a size (docs/optics.md §8): the tracer's source_deg against
 // closed forms. A flat slab's spot widens by the disc's blur, (D - T) tan a +
 // T tan a_glass on each side (a the angular radius): its edge is a step
 // convolved with that disc, its variance grows by radius^2 / 4; the power is

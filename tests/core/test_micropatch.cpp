@@ -34,7 +34,7 @@ TEST(Micropatch, ConcentricMapIsAnAreaPreservingBijectionOntoTheDisc) {
 }
 
 TEST(Micropatch, TruncationFactorMatchesTheClosedForm) {
-    EXPECT_NEAR(truncatedCovarianceFactor(3.0), 0.949, 5e-4);  // OPTICS.md §4.2
+    EXPECT_NEAR(truncatedCovarianceFactor(3.0), 0.949, 5e-4);  // docs/optics.md §4.2
     EXPECT_NEAR(truncatedCovarianceFactor(10.0), 1.0, 1e-15);
     // Against the integral: E[r^2 ; r < k] / 2 / P(r < k) for r^2 ~ Exp(1/2).
     const double k = 2.0, e = std::exp(-0.5 * k * k);
@@ -151,7 +151,7 @@ Gaussian kernel(double x, double y, double a, double b, double c) {
 }
 
 TEST(Micropatch, OpticsPrototypeHeightRange) {
-    // OPTICS.md §4's prototype: mu = (5, -3) mm, Sigma = [[1.44, 0.3], [0.3, 0.36]],
+    // docs/optics.md §4's prototype: mu = (5, -3) mm, Sigma = [[1.44, 0.3], [0.3, 0.36]],
     // a = 2.8 mm, 140 facets, D = 250 mm, ior 1.49: a height range of 0.18 mm.
     const Micropatch p = designMicropatch(kernel(5, -3, 1.44, 0.3, 0.36), Eigen::Vector2d::Zero(), {});
     EXPECT_NEAR(p.height_range_mm, 0.18, 0.01);
@@ -238,7 +238,7 @@ TEST(SeparableMap, QuantileOfTheTruncatedNormal) {
 }
 
 TEST(SeparableMap, TracedPatchThrowsItsKernel) {
-    // The OPTICS.md prototype kernel, through the smooth separable map.
+    // The docs/optics.md prototype kernel, through the smooth separable map.
     caustic::MicropatchOptions o;
     o.map = caustic::PatchMap::separable;
     caustic::Gaussian g;

@@ -84,7 +84,7 @@ Eigen::Matrix2d prototypeCov() {
 INSTANTIATE_TEST_SUITE_P(
     Kernels, TracedPatch,
     ::testing::Values(
-        // OPTICS.md §4's prototype.
+        // docs/optics.md §4's prototype.
         Case{"prototype", Eigen::Vector2d(5.0, -3.0), prototypeCov()},
         Case{"isotropic", Eigen::Vector2d(2.0, 1.0), Eigen::Matrix2d::Identity()},
         Case{"anisotropic 4:1 at 30 degrees", Eigen::Vector2d(-3.0, 4.0), rotated(2.0, 0.5, 30.0)},

@@ -1,4 +1,4 @@
-// The photon tracer against closed forms (OPTICS.md §6): a slab, prisms and
+// The photon tracer against closed forms (docs/optics.md §6): a slab, prisms and
 // mirrors, total internal reflection, a point light through a slab and off a
 // steep mirror, Fresnel, units, determinism, accounting and bad input, for
 // both ways of interpolating the surface; and the smooth surface against the
@@ -814,7 +814,7 @@ TEST(PhotonTracer, SmoothNormalsFollowASmoothLens) {
     EXPECT_GT(dist[0].relative_l2, 5 * dist[1].relative_l2);
 }
 
-// OPTICS.md §4's prototype micropatch, designed with the default options, and
+// docs/optics.md §4's prototype micropatch, designed with the default options, and
 // its kernel: the traced irradiance against the kernel's truncated Gaussian
 // (covariance Sigma / c(3) cut at 3 sigma: moments mu and Sigma), averaged
 // over each pixel with the splat's tent. The design itself leaves a floor

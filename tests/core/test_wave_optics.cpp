@@ -1,4 +1,4 @@
-// Scalar wave optics over a window (OPTICS.md §8) against closed forms: a flat
+// Scalar wave optics over a window (docs/optics.md §8) against closed forms: a flat
 // square window's sinc² spot, a prism's shift (Snell's angle), a thin lens's
 // focus; the ray tracer and the wave result on a smooth micropatch; the
 // sampling rule (what happens when the pitch is too coarse); "light kept in

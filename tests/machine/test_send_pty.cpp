@@ -1,6 +1,6 @@
 // The byte path end to end: `caustic send` through a pseudo-terminal to a
 // `caustic device-sim` process (the pty's flow control is XON/XOFF; see
-// MACHINING.md's pty caveat: the device sends XOFF with room to spare, and the
+// docs/machining.md's pty caveat: the device sends XOFF with room to spare, and the
 // exact "never overflows" guarantee is tested in-process in test_streamer.cpp).
 // Faults: a hang-up halfway then --resume, a stall, a device error, a second
 // sender. Every wait is bounded.
@@ -67,7 +67,7 @@ struct Job {
 TEST(SendPty, AWholeJobRunsOnTheDeviceProcessOnceAndInOrder) {
     Job job;
     // More than the XOFF point (16 KB in the buffer) by far; the buffer has 80 KB of room left
-    // there for what the pty holds in flight (MACHINING.md).
+    // there for what the pty holds in flight (docs/machining.md).
     ASSERT_GT(job.parsed.program.text.size(), 48000u);
     Process sim(job.sim({}), job.dir / "sim.out");
     const std::string port = waitForPort(job.dir / "port");

@@ -1,4 +1,4 @@
-// DESIGN.md's frame test, end to end: the F of letter-f.png designed, planned
+// docs/architecture.md's frame test, end to end: the F of letter-f.png designed, planned
 // (draft and fine), milled in simulation, put back in the optics frame and
 // traced, is still an F, not its mirror image.
 #include <gtest/gtest.h>

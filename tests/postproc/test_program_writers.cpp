@@ -66,7 +66,7 @@ class Writers : public ::testing::TestWithParam<Language> {};
 
 }  // namespace
 
-// Reviewed by hand against MACHINING.md: 0.01 mm steps; ";;^IN;" then spindle off,
+// Reviewed by hand against docs/machining.md: 0.01 mm steps; ";;^IN;" then spindle off,
 // absolute, the pen-up height at the safe height and PU to raise where the tool
 // is; V before each change of speed (rapid 25, plunge 2, cut 5 mm/s); !RC 9 is
 // 20 571 rev/min (the nearest code to 20 000 on 1..15 over 8 000..30 000); !MC1

@@ -160,7 +160,7 @@ void validate(const Gaussian& kernel, const MicropatchOptions& o) {
 
 namespace {
 
-// The open-loop design of OPTICS.md §4 for `kernel`.
+// The open-loop design of docs/optics.md §4 for `kernel`.
 Micropatch designOnce(const Gaussian& kernel, const Eigen::Vector2d& centre, const MicropatchOptions& o,
                       const GradientIntegrator* integrator) {
     const int n = o.facets, count = n * n;

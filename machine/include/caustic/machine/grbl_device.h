@@ -1,6 +1,6 @@
 #pragma once
 // A grbl 1.1-style G-code device. What it does, and where it simplifies grbl
-// (gnea/grbl, doc/markdown/interface.md; MACHINING.md):
+// (gnea/grbl, doc/markdown/interface.md; docs/machining.md):
 //  - a serial receive buffer of `rx_buffer_bytes` (128); bytes arriving with it
 //    full are lost (counted in overflowBytes()). grbl's ring buffer holds one
 //    byte less than its size; here it holds all of it, as senders count 128;

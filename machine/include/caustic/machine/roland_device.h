@@ -1,6 +1,6 @@
 #pragma once
 // A Roland RML-1 device (EGX-600 class). What it does, and what of it is our
-// assumption where Roland's documents are silent or unverified (MACHINING.md):
+// assumption where Roland's documents are silent or unverified (docs/machining.md):
 //  - a receive buffer of `buffer_bytes`; the handshake line drops when fewer
 //    than `stop_free_bytes` are free and rises again at `resume_free_bytes`;
 //    bytes arriving with the buffer full are lost and set error 16;

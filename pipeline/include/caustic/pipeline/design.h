@@ -24,7 +24,7 @@ struct DesignInputs {
     std::optional<std::filesystem::path> mixture;
 };
 
-// How close each light comes to the other (OPTICS.md section 7).
+// How close each light comes to the other (docs/optics.md section 7).
 struct DesignMetrics {
     ImageComparison mixture_vs_target{};
     double mixture_flux_inside_fraction = 0.0;   // of the mixture's unit flux, inside the target

@@ -1,5 +1,5 @@
 #pragma once
-// The whole flow of DESIGN.md on one picture (`caustic run`), stage by stage,
+// The whole flow of docs/architecture.md on one picture (`caustic run`), stage by stage,
 // each stage's files written into a directory as it ends:
 //   design     design/      (pipeline/design.h's files)
 //   plan       plan/        (pipeline/plan_files.h)

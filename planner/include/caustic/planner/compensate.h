@@ -1,5 +1,5 @@
 #pragma once
-// Exact tool-tip compensation (MACHINING.md): for a top face S and a cutter of
+// Exact tool-tip compensation (docs/machining.md): for a top face S and a cutter of
 // profile phi, the lowest tip height at p that does not cut into S,
 //     z_tip(p) = max over |q - p| <= r_shank of [ S(q) - phi(|q - p|) ],
 // a morphological dilation, over the grid's samples (q and p both on it), the

@@ -1,7 +1,7 @@
 #pragma once
 // Cutters and the conditions they cut at. A cutter is a solid of revolution
 // about the spindle axis, described by its radial profile phi(r): the height of
-// the cutter's surface above its tip at radius r from the axis (MACHINING.md,
+// the cutter's surface above its tip at radius r from the axis (docs/machining.md,
 // "Tool-tip compensation"). Beyond the shank's radius the cutter has no body,
 // so phi is +infinity there. Values come from a tool file
 // (configs/tools/*.toml, read by apps/cli/machine_config.h).

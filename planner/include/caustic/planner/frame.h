@@ -1,6 +1,6 @@
 #pragma once
-// From the optics frame to the machine frame and back (DESIGN.md "Units and
-// frames"). The part lies flat face down on the table, milled face up: a
+// From the optics frame to the machine frame and back (docs/frames-and-units.md).
+// The part lies flat face down on the table, milled face up: a
 // half-turn about the optics X axis, (x, y, z) -> (x, -y, -z), which mirrors y,
 // then a translation that puts the surface's footprint where the placement
 // says in the stock and its flat face on the stock's floor. machineFromOptics

@@ -1,6 +1,6 @@
 #pragma once
-// The fine pass on the machine's lattice (MACHINING.md "Cutting on a lattice",
-// OPTICS.md §8): along one run of a raster line, vertices that are lattice
+// The fine pass on the machine's lattice (docs/machining.md "Cutting on a lattice",
+// docs/optics.md §8): along one run of a raster line, vertices that are lattice
 // points of the machine, joined by the fewest straight chords that stay inside
 // a thin band around the compensated tip path at every point of the run.
 //

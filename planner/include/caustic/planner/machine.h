@@ -1,6 +1,6 @@
 #pragma once
 // The mill: its working envelope, resolution, speeds, acceleration, spindle
-// and serial link (MACHINING.md). Values come from a machine file
+// and serial link (docs/machining.md). Values come from a machine file
 // (configs/machines/*.toml, read by apps/cli/machine_config.h); the defaults
 // below equal configs/machines/egx-600.toml. What is unverified for the EGX-600
 // is marked so, here and in the file.

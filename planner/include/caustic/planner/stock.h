@@ -4,7 +4,7 @@
 // (configs/stock/*.toml, read by apps/cli/machine_config.h).
 //
 // Frames: the table frame is the machine's own (0..envelope, z = 0 on the table
-// top). The machine frame of the toolpaths (DESIGN.md) is the table frame
+// top). The machine frame of the toolpaths (docs/architecture.md) is the table frame
 // shifted so that its origin is the work origin, which is the stock's
 // lower-left corner on its top face: the stock occupies
 // [0, size_x] x [0, size_y] x [-thickness, 0] in it, its floor at z = -thickness.

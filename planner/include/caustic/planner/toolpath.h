@@ -1,6 +1,6 @@
 #pragma once
 // A toolpath: the positions of the cutter's tip, pass by pass, in the machine
-// frame (DESIGN.md "Units and frames": X right, Y away from the operator, Z up,
+// frame (docs/frames-and-units.md: X right, Y away from the operator, Z up,
 // origin at the job's work origin), in millimetres. The post-processors turn it
 // into a machine program; the material-removal simulation sweeps it through a
 // stock heightmap.

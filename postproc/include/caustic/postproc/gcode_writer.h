@@ -1,5 +1,5 @@
 #pragma once
-// The G-code post-processor, grbl dialect, readable by LinuxCNC (MACHINING.md).
+// The G-code post-processor, grbl dialect, readable by LinuxCNC (docs/machining.md).
 //
 // What it writes: "G21 G90 G94" (mm, absolute, feed per minute), "G17", "M5",
 // "G0 Z h" (raise to the first pass's safe height). Each pass: a comment naming

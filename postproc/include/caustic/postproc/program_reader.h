@@ -5,7 +5,7 @@
 //  - ProgramReader: the same parser, stateful, fed one command (or any chunk of
 //    bytes) at a time, for a device simulator that receives a stream.
 //
-// RML-1 (MACHINING.md): commands end in ';'; blanks (space, tab, CR, LF) between
+// RML-1 (docs/machining.md): commands end in ';'; blanks (space, tab, CR, LF) between
 // and inside commands are ignored. Understood: PA, PR, PU, PD, Z, V, VS, !VZ, !PZ,
 // !MC, !RC, W, !DW, H, ^IN, ^DF, IN, DF, and empty commands (";;"). Coordinates
 // are integers in machine steps inside the parameter range. A device-control

@@ -1,5 +1,5 @@
 #pragma once
-// The RML-1 post-processor for the Roland EGX-600 (MACHINING.md).
+// The RML-1 post-processor for the Roland EGX-600 (docs/machining.md).
 //
 // What it writes: ";;^IN;" (clear and initialise), "!MC0;" (spindle off), "PA;",
 // "!PZ h,h;" (both pen heights at the first pass's safe height h), "!VZ v;" (the Z

@@ -28,7 +28,7 @@ struct WaveCheckPictures {
 WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::string& prefix, bool reflective);
 
 // The warning for the top of the report when the as-milled mean is under
-// `threshold` (0.7: OPTICS.md §8's lattice paths keep 0.8 to 0.9), else none.
+// `threshold` (0.7: docs/optics.md §8's lattice paths keep 0.8 to 0.9), else none.
 std::optional<std::string> waveCheckWarning(const PatchWaveCheck& check, double threshold = 0.7);
 
 }  // namespace caustic::report

@@ -1,7 +1,7 @@
 #pragma once
 // Capacity-constrained Voronoi tessellation (Balzer, Schlömer and Deussen 2009):
 // sites that each own the same number of points, placed at their centroids.
-// It gives the EM its starting kernels (OPTICS.md §2).
+// It gives the EM its starting kernels (docs/optics.md §2).
 
 #include <Eigen/Core>
 #include <functional>

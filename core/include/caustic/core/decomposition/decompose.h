@@ -1,5 +1,5 @@
 #pragma once
-// Image -> equal-weight anisotropic Gaussian mixture (OPTICS.md §1-3): sample the
+// Image -> equal-weight anisotropic Gaussian mixture (docs/optics.md §1-3): sample the
 // target, start from a CCVT, refine by sparse EM.
 
 #include <cstdint>

@@ -1,6 +1,6 @@
 #pragma once
 // Expectation maximisation for an equal-weight Gaussian mixture over millions of
-// samples, touching only the kernels near each sample (OPTICS.md §3).
+// samples, touching only the kernels near each sample (docs/optics.md §3).
 
 #include <Eigen/Core>
 #include <cstdint>

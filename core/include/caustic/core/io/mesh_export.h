@@ -1,5 +1,5 @@
 #pragma once
-// The lens as a closed triangle solid in mm, in the optics frame (DESIGN.md
+// The lens as a closed triangle solid in mm, in the optics frame (docs/architecture.md
 // "Units and frames" and "Files"): the flat face (z = 0, normal +z), the
 // milled face (z = -T(x, y)) and four vertical side walls, every normal
 // pointing out of the glass. Written through OpenMesh as binary STL (the

@@ -1,5 +1,5 @@
 #pragma once
-// The Gaussian mixture's JSON file (DESIGN.md "Files"):
+// The Gaussian mixture's JSON file (docs/architecture.md "Files"):
 // {"width_mm", "height_mm", "gaussians": [{"weight", "mean_mm": [x, y],
 //  "cov_mm2": [[a, b], [b, c]]}], "log_likelihood": [...], "timing_s": {...}, ...}
 

@@ -1,5 +1,5 @@
 #pragma once
-// Simulated annealing of the kernel-to-cell assignment (OPTICS.md §5; the
+// Simulated annealing of the kernel-to-cell assignment (docs/optics.md §5; the
 // paper's section 6.1, equation (6)): swap the kernels of two cells, keep the
 // swap by the Metropolis rule, cool geometrically.
 

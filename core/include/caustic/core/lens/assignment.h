@@ -1,6 +1,6 @@
 #pragma once
 // Linear assignment: which kernel goes to which cell, minimising the total
-// squared distance between cell centres and kernel means (OPTICS.md §5, the
+// squared distance between cell centres and kernel means (docs/optics.md §5, the
 // start of the annealing).
 
 #include <Eigen/Core>

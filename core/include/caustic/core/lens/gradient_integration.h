@@ -1,6 +1,6 @@
 #pragma once
 // Heights from slopes: the least-squares (Poisson) integration of a sampled
-// gradient field (OPTICS.md §4.6).
+// gradient field (docs/optics.md §4.6).
 //
 // The unknowns are heights h on an nx x ny grid of pitch p. Each edge between
 // neighbours asks h_q - h_p = p (g_p + g_q) / 2 (the two samples' mean slope

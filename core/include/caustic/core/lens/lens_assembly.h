@@ -1,5 +1,5 @@
 #pragma once
-// From a Gaussian mixture to a whole lens (OPTICS.md §5; the paper's section
+// From a Gaussian mixture to a whole lens (docs/optics.md §5; the paper's section
 // 6): a grid of cells, the linear assignment of kernels to cells, annealing,
 // proxy heights, then one micropatch per cell, sampled into one Surface.
 

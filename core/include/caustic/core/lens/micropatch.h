@@ -1,6 +1,6 @@
 #pragma once
 // A micropatch: the square of lens that throws one Gaussian kernel
-// (OPTICS.md §4; the paper's section 5).
+// (docs/optics.md §4; the paper's section 5).
 
 #include <Eigen/Core>
 #include <string>

@@ -1,6 +1,6 @@
 #pragma once
 // The lens as a grid of micropatch cells, and each cell's proxy: the plane
-// that sends the cell's central ray to its kernel's mean (OPTICS.md §5).
+// that sends the cell's central ray to its kernel's mean (docs/optics.md §5).
 
 #include <Eigen/Core>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-// The lens: a thickness map in the optics frame (DESIGN.md "Units and frames").
+// The lens: a thickness map in the optics frame (docs/frames-and-units.md).
 // The flat face lies in z = 0 facing the light (+z); the milled face is
 // z = -T(x, y), T the glass thickness in mm. For a first-surface mirror the same
 // map describes the mirror z = -T(x, y), seen from above.

@@ -1,5 +1,5 @@
 #pragma once
-// "Light kept in the designed spot" (OPTICS.md §8): the region of the wall
+// "Light kept in the designed spot" (docs/optics.md §8): the region of the wall
 // that holds 99 % of the designed surface's light, and the share of another
 // surface's light (the as-milled one, through the same window) that lands in it.
 

@@ -1,6 +1,6 @@
 #pragma once
 // Image quality metrics for comparing a simulated caustic with its target
-// (OPTICS.md section 7). The SSIM is a deliberate copy of scikit-image 0.19's
+// (docs/optics.md section 7). The SSIM is a deliberate copy of scikit-image 0.19's
 // structural_similarity, so our numbers can be checked against a reference
 // implementation (tests/fixtures/make_metric_fixtures.py).
 
@@ -27,7 +27,7 @@ struct ImageComparison {
     double ssim;     // display-encoded values
 };
 
-// OPTICS.md section 7: rescale `result_linear` to the target's total flux
+// docs/optics.md section 7: rescale `result_linear` to the target's total flux
 // (an all-zero result stays zero), then PSNR on linear values with peak = the
 // target's maximum, and SSIM on both images display-encoded with that maximum
 // as white. Throws InputError if the sizes differ or the target has no

@@ -1,5 +1,5 @@
 #pragma once
-// The wave-optics check of a lens, patch by patch (OPTICS.md §8): a sample of
+// The wave-optics check of a lens, patch by patch (docs/optics.md §8): a sample of
 // its micropatch cells, each window carried to the wall by wave optics from
 // the designed surface and from another one (the as-milled face), on the same
 // wall (where the designed window's rays land), and the light each keeps in

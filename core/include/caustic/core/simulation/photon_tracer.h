@@ -1,6 +1,6 @@
 #pragma once
-// The simulator (OPTICS.md §6): photons through a lens (or off a mirror) onto
-// the wall, in the optics frame of DESIGN.md "Units and frames".
+// The simulator (docs/optics.md §6): photons through a lens (or off a mirror) onto
+// the wall, in the optics frame of docs/frames-and-units.md.
 //
 // Lens: light from +z enters the flat face z = 0, leaves through the milled face
 // z = -T(x, y) by the vector form of Snell's law, and lands on the wall z = -D.

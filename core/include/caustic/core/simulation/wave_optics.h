@@ -1,5 +1,5 @@
 #pragma once
-// Scalar wave optics over a window of the lens (OPTICS.md §8): what the rays
+// Scalar wave optics over a window of the lens (docs/optics.md §8): what the rays
 // cannot show (a height error of a micron is a wavelength of delay; features
 // under the Fresnel zone only scatter).
 //
