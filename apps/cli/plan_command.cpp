@@ -20,6 +20,8 @@ void addPlanCommand(CLI::App& app, PlanCommand& c, bool& selected) {
     sub->add_option("--machine", c.machine, "Machine file (default: the EGX-600, configs/machines/egx-600.toml)");
     sub->add_option("--tool", c.tool, "Tool file (default: the C2-171-010K, configs/tools/c2-171-010k.toml)");
     sub->add_option("--stock", c.stock, "Stock file (default: 100 x 100 x 10 mm PMMA, configs/stock/pmma-100x100x10.toml)");
+    sub->add_option("--rough-tool", c.rough_tool,
+                    "End mill that roughs first (e.g. configs/tools/flat-3.175mm.toml); the tool then cuts the rest and the fine pass");
     sub->add_option("--axis", c.axis, "Raster lines along x or y")->capture_default_str();
     sub->add_flag("--one-way", c.one_way, "Cut every line in the same direction, retracting between them (default zig-zag)");
     sub->add_option("--tolerance-mm", c.tolerance_mm, "One-sided simplification tolerance, below the machine's resolution (mm)")
@@ -50,6 +52,7 @@ void runPlan(const PlanCommand& c, bool show_progress) {
     o.margin_mm = c.margin_mm;
     o.simulate = !c.no_simulate;
     o.draft = !c.no_draft;
+    if (c.rough_tool) o.rough_tool = pipeline::readTool(*c.rough_tool);
     if (c.offset_mm) {
         const std::vector<double> v = parseNumbers(*c.offset_mm, 2, "--offset-mm");
         o.offset_mm = Eigen::Vector2d(v[0], v[1]);

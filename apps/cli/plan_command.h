@@ -1,7 +1,8 @@
 #pragma once
 // `caustic plan SURFACE.pfm -o PLANDIR [--machine F --tool F --stock F --axis x|y ...]`:
 // the draft and fine toolpaths of a surface. PLANDIR receives
-//   draft.ctp, fine.ctp   the passes, in that order (planner/toolpath_io.h), machine frame
+//   draft.ctp, fine.ctp   the passes, in that order (planner/toolpath_io.h), machine frame;
+//                         with --rough-tool F: rough.ctp (the end mill), rest.ctp, fine.ctp
 //   draft.png, fine.png   the stock after each pass as the simulation mills it (or,
 //                         with --no-simulate, the pass's tip heights), seen from above, +Y up
 //   plan.json             passes, layers, distances, time estimates, link rates,
@@ -22,6 +23,7 @@ struct PlanCommand {
     std::filesystem::path surface;
     std::filesystem::path output;
     std::optional<std::filesystem::path> machine, tool, stock;  // defaults: the built-in EGX-600, C2-171-010K, 100 mm PMMA
+    std::optional<std::filesystem::path> rough_tool;            // a flat or ball end mill that roughs first
     std::string axis = "x";
     bool one_way = false;
     double tolerance_mm = 0.005;

@@ -33,6 +33,7 @@ Image preview(const planner::Heightmap& h, double lo, double hi) {
 nlohmann::json passJson(const planner::ToolpathPass& pass, const planner::PassEstimate& e, const planner::Machine& m) {
     nlohmann::json j;
     j["name"] = pass.name;
+    if (!pass.tool.empty()) j["tool"] = pass.tool;
     j["file"] = pass.name + ".ctp";
     j["preview"] = pass.name + ".png";
     j["axis"] = std::string(1, pass.raster_axis);
@@ -89,8 +90,8 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
                              {"rms_mm", f.rms_residual_mm},
                              {"reached_fraction", f.reached_fraction},
                              {"predicted_cusp_mm", f.predicted_cusp_mm},
-                             {"target", pass.name == "draft" ? "surface + leave" : "surface"}};
-            if (pass.name == "draft") j["leave_mm"] = tool.draft.leave_mm;
+                             {"target", f.target_leave_mm > 0.0 ? "surface + leave" : "surface"}};
+            if (f.target_leave_mm > 0.0) j["leave_mm"] = f.target_leave_mm;
         }
         passes.push_back(j);
         at = planner::passEnd(pass, at);
@@ -103,6 +104,12 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
                    {"tip_diameter_mm", tool.tip_diameter_mm},
                    {"shank_diameter_mm", tool.shank_diameter_mm}};
     if (tool.shape == planner::CutterShape::Cone) out["tool"]["cone_angle_deg"] = tool.cone_angle_rad * 180.0 / M_PI;
+    if (o.rough_tool)
+        out["rough_tool"] = {{"name", o.rough_tool->name},
+                             {"shape", o.rough_tool->shape == planner::CutterShape::FlatEnd ? "flat" : "ball"},
+                             {"tip_diameter_mm", o.rough_tool->tip_diameter_mm},
+                             {"shank_diameter_mm", o.rough_tool->shank_diameter_mm},
+                             {"leave_mm", o.rough_tool->draft.leave_mm}};
     out["stock"] = {{"name", stock.name},
                     {"size_mm", {stock.size_x_mm, stock.size_y_mm, stock.thickness_mm}},
                     {"table_mm", {stock.table_x_mm, stock.table_y_mm, stock.table_z_mm}}};
@@ -129,6 +136,7 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
                              {"note", "trapezoidal velocity model; the EGX-600's acceleration is unverified"}};
     out["max_slope_across_lines"] = plan.max_slope;
     out["timing_s"] = {{"compensate", plan.timings.compensate_s},
+                       {"rough", plan.timings.rough_s},
                        {"draft", plan.timings.draft_s},
                        {"fine", plan.timings.fine_s},
                        {"estimate", plan.timings.estimate_s},
@@ -149,7 +157,7 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
 planner::Toolpath readPlanToolpath(const std::filesystem::path& dir) {
     planner::Toolpath out;
     bool any = false;
-    for (const char* name : {"draft.ctp", "fine.ctp"}) {
+    for (const char* name : {"rough.ctp", "rest.ctp", "draft.ctp", "fine.ctp"}) {
         if (!std::filesystem::exists(dir / name)) continue;
         planner::Toolpath t = planner::readToolpath(dir / name);
         if (!any) {
@@ -159,7 +167,7 @@ planner::Toolpath readPlanToolpath(const std::filesystem::path& dir) {
             for (auto& p : t.passes) out.passes.push_back(std::move(p));
         }
     }
-    if (!any) throw InputError(dir.string() + ": no draft.ctp or fine.ctp (not a plan directory?)");
+    if (!any) throw InputError(dir.string() + ": no rough.ctp, rest.ctp, draft.ctp or fine.ctp (not a plan directory?)");
     return out;
 }
 

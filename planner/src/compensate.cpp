@@ -73,7 +73,96 @@ Heightmap compensateBruteForce(const Heightmap& s, const Footprint& f) {
     return out;
 }
 
+namespace {
+// A footprint whose phi takes few values (a flat end mill: 0 on its bottom, the
+// flute length out to the shank) is a set of nested digital discs: disc k holds
+// every offset with d2 <= d2_max, at phi_k, the highest phi in it. Then
+//     max over offsets of [S - phi] = max over k of [ max over disc k of S - phi_k ]
+// exactly (an offset of disc k has phi <= phi_k, and fl(a - c) is monotone in a),
+// and a disc's maximum is a maximum of row segments, each two lookups in a
+// sparse table of the row (maxima of runs of 2^l samples).
+struct Disc {
+    std::int64_t d2_max = 0;
+    double phi_mm = 0.0;
+};
+std::vector<Disc> discsOf(const Footprint& f) {
+    std::vector<Disc> discs;
+    for (std::size_t k = 0; k < f.phi_mm.size(); ++k) {
+        if (!discs.empty() && discs.back().phi_mm == f.phi_mm[k]) {
+            discs.back().d2_max = f.d2[k];
+            continue;
+        }
+        if (discs.size() == 4) return {};  // a graded profile (cone, ball): not this path
+        discs.push_back({f.d2[k], f.phi_mm[k]});
+    }
+    return discs;
+}
+
+Heightmap compensateDiscs(const Heightmap& s, const Footprint& f, const std::vector<Disc>& discs, int threads) {
+    const int R = f.radius_px;
+    const int W = s.nx + 2 * R;  // a padded row
+    int levels = 1;
+    while ((2 << (levels - 1)) <= 2 * R + 1) ++levels;  // runs of 1, 2, ..., the longest power of two <= 2R + 1
+    // Each disc's row segments: half-width per dy.
+    std::vector<std::vector<int>> half(discs.size(), std::vector<int>(2 * R + 1, -1));
+    for (std::size_t d = 0; d < discs.size(); ++d)
+        for (int dy = -R; dy <= R; ++dy)
+            for (int w = R; w >= 0; --w)
+                if (std::int64_t(w) * w + std::int64_t(dy) * dy <= discs[d].d2_max) {
+                    half[d][dy + R] = w;
+                    break;
+                }
+    Heightmap out = s;
+    constexpr int kStripe = 128;
+    const std::size_t table_row = static_cast<std::size_t>(levels) * W;
+    std::vector<double> table;
+    std::int64_t lookups = 0;
+    for (int j0 = 0; j0 < s.ny; j0 += kStripe) {
+        const int j1 = std::min(s.ny, j0 + kStripe);
+        const int y0 = std::max(0, j0 - R), y1 = std::min(s.ny, j1 + R);
+        table.assign(static_cast<std::size_t>(y1 - y0) * table_row, kNegInf);
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (int y = y0; y < y1; ++y) {
+            double* t = table.data() + static_cast<std::size_t>(y - y0) * table_row;
+            std::copy(s.z_mm.begin() + static_cast<std::ptrdiff_t>(y) * s.nx,
+                      s.z_mm.begin() + static_cast<std::ptrdiff_t>(y + 1) * s.nx, t + R);
+            for (int l = 1; l < levels; ++l) {
+                const double* a = t + static_cast<std::size_t>(l - 1) * W;
+                double* b = t + static_cast<std::size_t>(l) * W;
+                const int h = 1 << (l - 1);
+                for (int x = 0; x + h < W; ++x) b[x] = std::max(a[x], a[x + h]);
+            }
+        }
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(+ : lookups)
+        for (int j = j0; j < j1; ++j) {
+            std::vector<double> best(s.nx, kNegInf), disc(s.nx);
+            for (std::size_t d = 0; d < discs.size(); ++d) {
+                std::fill(disc.begin(), disc.end(), kNegInf);
+                for (int dy = -R; dy <= R; ++dy) {
+                    const int w = half[d][dy + R], y = j + dy;
+                    if (w < 0 || y < 0 || y >= s.ny) continue;
+                    const int len = 2 * w + 1;
+                    int l = 0;
+                    while ((2 << l) <= len) ++l;
+                    const double* t = table.data() + static_cast<std::size_t>(y - y0) * table_row + static_cast<std::size_t>(l) * W;
+                    const double* a = t + (R - w);                   // the run starting at i - w
+                    const double* b = t + (R + w - (1 << l) + 1);    // the run ending at i + w
+                    for (int i = 0; i < s.nx; ++i) disc[i] = std::max(disc[i], std::max(a[i], b[i]));
+                    lookups += 2 * s.nx;
+                }
+                for (int i = 0; i < s.nx; ++i) best[i] = std::max(best[i], disc[i] - discs[d].phi_mm);
+            }
+            std::copy(best.begin(), best.end(), out.z_mm.begin() + static_cast<std::ptrdiff_t>(j) * s.nx);
+        }
+    }
+    g_offsets_per_sample = s.nx * s.ny > 0 ? static_cast<double>(lookups) / (double(s.nx) * s.ny) : 0.0;
+    return out;
+}
+}  // namespace
+
 Heightmap compensate(const Heightmap& s, const Footprint& f, const CompensateOptions& options) {
+    const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    if (const std::vector<Disc> discs = discsOf(f); !discs.empty()) return compensateDiscs(s, f, discs, threads);
     const int R = f.radius_px;
     const Padded p = pad(s, R);
     Heightmap out = s;
@@ -114,7 +203,6 @@ Heightmap compensate(const Heightmap& s, const Footprint& f, const CompensateOpt
         return m;
     };
 
-    const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
     std::int64_t evaluated = 0;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : evaluated)
     for (int by = 0; by < bny; ++by) {

@@ -43,6 +43,19 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
     validate(machine, "machine " + machine.name);
     validate(tool, "tool " + tool.name);
     validate(stock, machine, "stock " + stock.name);
+    if (o.rough_tool) {
+        validate(*o.rough_tool, "rough tool " + o.rough_tool->name);
+        if (o.rough_tool->shape == CutterShape::Cone)
+            throw InputError("rough tool " + o.rough_tool->name + ": roughing takes a flat or ball end mill, not a cone");
+        if (o.rough_tool->name == tool.name)
+            throw InputError("rough tool " + o.rough_tool->name + ": has the same name as the finishing tool");
+        if (o.rough_tool->draft.leave_mm < tool.draft.leave_mm)
+            throw InputError("rough tool " + o.rough_tool->name + ": its draft.leave_mm " +
+                             std::to_string(o.rough_tool->draft.leave_mm) + " is less than the finishing tool's " +
+                             std::to_string(tool.draft.leave_mm) + " (the allowance the fine pass is planned for)");
+        for (const double v : {o.rest.tolerance_mm, o.rest.bridge_mm, o.rest.clearance_mm})
+            if (!(v >= 0.0) || !std::isfinite(v)) throw InputError("the rest machining's tolerance, bridge and clearance must be >= 0 mm");
+    }
     if (o.axis != 'x' && o.axis != 'y') throw InputError(std::string("the raster axis must be x or y, got ") + o.axis);
     if (!(o.tolerance_mm >= 0.0) || !(o.tolerance_mm < machine.resolution_mm))
         throw InputError("the simplification tolerance must be >= 0 and below the machine's resolution of " +
@@ -87,14 +100,36 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
     plan.toolpath.machine = machine.name;
     plan.toolpath.tool = tool.name;
     plan.toolpath.park_mm = {0.0, 0.0, machine.safe_z_mm};
-    if (o.draft) {
+    const Heightmap fresh(plan.part.nx, plan.part.ny, plan.part.pixel_mm, plan.part.x0_mm, plan.part.y0_mm, 0.0);
+    std::vector<const Tool*> cutters;  // per pass
+    std::optional<Heightmap> after_rough;
+    if (o.draft && o.rough_tool) {
+        t0 = std::chrono::steady_clock::now();
+        report("rough", 0.0);
+        const Tool& rt = *o.rough_tool;
+        ToolpathPass rough = planDraftPass(compensate(plan.part, makeFootprint(rt, surface.pixel_mm)), rt, machine, r);
+        rough.name = "rough";
+        rough.tool = rt.name;
+        after_rough = removeMaterial(fresh, rough, plan.toolpath.park_mm, rt);
+        plan.toolpath.passes.push_back(std::move(rough));
+        cutters.push_back(&rt);
+        plan.timings.rough_s = since(t0);
+        t0 = std::chrono::steady_clock::now();
+        report("rest", 0.0);
+        const Heightmap touch = compensate(*after_rough, makeFootprint(tool, surface.pixel_mm));
+        plan.toolpath.passes.push_back(planRestDraftPass(plan.compensated, touch, tool, machine, r, o.rest));
+        cutters.push_back(&tool);
+        plan.timings.draft_s = since(t0);
+    } else if (o.draft) {
         t0 = std::chrono::steady_clock::now();
         plan.toolpath.passes.push_back(planDraftPass(plan.compensated, tool, machine, r));
+        cutters.push_back(&tool);
         plan.timings.draft_s = since(t0);
     }
     if (o.fine) {
         t0 = std::chrono::steady_clock::now();
         plan.toolpath.passes.push_back(planFinePass(plan.compensated, tool, machine, r));
+        cutters.push_back(&tool);
         plan.timings.fine_s = since(t0);
     }
     checkToolpathFits(plan.toolpath, stock, machine);
@@ -105,17 +140,19 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
 
     if (o.simulate) {
         t0 = std::chrono::steady_clock::now();
-        Heightmap material(plan.part.nx, plan.part.ny, plan.part.pixel_mm, plan.part.x0_mm, plan.part.y0_mm, 0.0);
+        Heightmap material = fresh;
         Point3 at = plan.toolpath.park_mm;
         for (std::size_t k = 0; k < plan.toolpath.passes.size(); ++k) {
             report("simulate", static_cast<double>(k) / plan.toolpath.passes.size());
             const ToolpathPass& pass = plan.toolpath.passes[k];
-            material = removeMaterial(material, pass, at, tool);
+            const Tool& cutter = *cutters[k];
+            material = k == 0 && after_rough ? *after_rough : removeMaterial(material, pass, at, cutter);
             at = passEnd(pass, at);
-            const bool is_draft = pass.name == "draft";
-            MilledFigures f = figuresOf(material, plan.part, is_draft ? tool.draft.leave_mm : 0.0, i0, j0, surface.nx,
-                                        surface.ny, o.tolerance_mm);
-            f.predicted_cusp_mm = predictedCuspMm(tool, pass.stepover_mm, std::min(plan.max_slope, 10.0));
+            const double leave = pass.name == "fine" ? 0.0 : cutter.draft.leave_mm;
+            MilledFigures f = figuresOf(material, plan.part, leave, i0, j0, surface.nx, surface.ny, o.tolerance_mm);
+            f.tool = cutter.name;
+            f.target_leave_mm = leave;
+            f.predicted_cusp_mm = predictedCuspMm(cutter, pass.stepover_mm, std::min(plan.max_slope, 10.0));
             plan.figures.push_back(f);
             plan.milled.push_back(material);
         }

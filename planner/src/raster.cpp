@@ -233,4 +233,113 @@ ToolpathPass planDraftPass(const Heightmap& comp, const Tool& tool, const Machin
     return pass;
 }
 
+ToolpathPass planRestDraftPass(const Heightmap& comp, const Heightmap& touch, const Tool& tool, const Machine& machine,
+                               const RasterOptions& o, const RestOptions& rest) {
+    assert(o.axis == 'x' || o.axis == 'y');
+    assert(comp.sameGrid(touch));
+    ToolpathPass pass = passHeader("rest", tool.draft, machine, o, comp);
+    const double leave = tool.draft.leave_mm, p = comp.pixel_mm, safe = pass.safe_z_mm;
+    auto node = [&](const Heightmap& h, int l, int k) { return o.axis == 'x' ? h.at(k, l) : h.at(l, k); };
+    double lowest = std::numeric_limits<double>::infinity();
+    for (double v : comp.z_mm) lowest = std::min(lowest, v + leave);
+    const double depth = o.top_z_mm - lowest;
+    if (!(depth > 0.0)) return pass;
+    const int layers = static_cast<int>(std::ceil(depth / tool.draft.max_layer_mm - 1e-9));
+    const std::vector<int> all = rasterLines(comp, o.axis, tool.draft.stepover_mm);
+    const Lines lines{comp, o.axis};
+    const int n = lines.along();
+    const int bridge_px = static_cast<int>(std::lround(rest.bridge_mm / p));
+
+    // The highest of a map over the nodes around a point (x, y): the removal places the tip at the nearest.
+    auto around = [&](const Heightmap& h, double x, double y) {
+        const int i0 = static_cast<int>(std::floor((x - h.x0_mm) / p - 0.5)), j0 = static_cast<int>(std::floor((y - h.y0_mm) / p - 0.5));
+        double m = -std::numeric_limits<double>::infinity();
+        for (int j = std::max(0, j0); j <= std::min(h.ny - 1, j0 + 1); ++j)
+            for (int i = std::max(0, i0); i <= std::min(h.nx - 1, i0 + 1); ++i) m = std::max(m, h.at(i, j));
+        return m;
+    };
+    auto samples = [&](const Point3& a, const Point3& b) {
+        return std::max(1, static_cast<int>(std::ceil(std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm) / p)));
+    };
+    // A straight feed move from a to b that stays above the draft's target (comp + leave) everywhere along it.
+    auto aboveTarget = [&](const Point3& a, const Point3& b) {
+        const int m = samples(a, b);
+        for (int s = 0; s <= m; ++s) {
+            const double t = static_cast<double>(s) / m;
+            const double z = a.z_mm + t * (b.z_mm - a.z_mm);
+            if (z < around(comp, a.x_mm + t * (b.x_mm - a.x_mm), a.y_mm + t * (b.y_mm - a.y_mm)) + leave) return false;
+        }
+        return true;
+    };
+    // The height that clears the material along a -> b in XY.
+    auto clearOver = [&](const Point3& a, const Point3& b) {
+        const int m = samples(a, b);
+        double h = -std::numeric_limits<double>::infinity();
+        for (int s = 0; s <= m; ++s) {
+            const double t = static_cast<double>(s) / m;
+            h = std::max(h, around(touch, a.x_mm + t * (b.x_mm - a.x_mm), a.y_mm + t * (b.y_mm - a.y_mm)));
+        }
+        return h + rest.clearance_mm;
+    };
+    auto emit = [&](MoveKind kind, const Point3& q) { pass.moves.push_back({kind, q}); };
+    auto reach = [&](const Point3& q) {
+        if (pass.moves.empty()) {
+            emit(MoveKind::Rapid, {q.x_mm, q.y_mm, safe});
+        } else {
+            const Point3 cur = pass.moves.back().to;
+            if (std::hypot(q.x_mm - cur.x_mm, q.y_mm - cur.y_mm) <= rest.bridge_mm && aboveTarget(cur, q)) {
+                emit(MoveKind::Cut, q);
+                return;
+            }
+            const double h = std::min(safe, std::max(cur.z_mm, clearOver(cur, q)));
+            if (h > cur.z_mm) emit(MoveKind::Rapid, {cur.x_mm, cur.y_mm, h});
+            emit(MoveKind::Rapid, {q.x_mm, q.y_mm, h});
+        }
+        const double h = pass.moves.back().to.z_mm;
+        const double down = std::max(q.z_mm, around(touch, q.x_mm, q.y_mm) + rest.clearance_mm);
+        if (down < h) emit(MoveKind::Rapid, {q.x_mm, q.y_mm, down});
+        emit(MoveKind::Plunge, q);
+    };
+
+    std::vector<double> prev(static_cast<std::size_t>(all.size()) * n, o.top_z_mm);  // the previous layer's path
+    for (int layer = 1; layer <= layers; ++layer) {
+        const double level = layer == layers ? lowest : o.top_z_mm - depth * layer / layers;
+        pass.layer_z_mm.push_back(level);
+        pass.layer_first_move.push_back(pass.moves.size());
+        const ZFun z = [&](int l, int k) { return std::max(node(comp, l, k) + leave, level); };
+        Emitter e{pass, lines, z, o, safe};
+        bool forward = true;
+        for (std::size_t c = 0; c < all.size(); ++c) {
+            const int l = all[c];
+            double* before = prev.data() + c * n;
+            // Runs of samples to cut, each a sample wider, joined across short gaps.
+            std::vector<std::pair<int, int>> runs;
+            for (int k = 0; k < n; ++k) {
+                const double zk = z(l, k);
+                const bool need = zk < std::min(node(touch, l, k), before[k]) - rest.tolerance_mm;
+                before[k] = zk;
+                if (!need) continue;
+                const int a = std::max(0, k - 1), b = std::min(n - 1, k + 1);
+                if (!runs.empty() && a - runs.back().second <= bridge_px) runs.back().second = b;
+                else runs.push_back({a, b});
+            }
+            if (runs.empty()) continue;
+            if (!forward) {
+                std::reverse(runs.begin(), runs.end());
+                for (auto& r : runs) std::swap(r.first, r.second);
+            }
+            for (const auto& [k0, k1] : runs) {
+                reach({lines.x(l, k0), lines.y(l, k0), z(l, k0)});
+                e.alongLine(l, k0, k1);
+            }
+            if (o.zigzag) forward = !forward;
+        }
+    }
+    if (!pass.moves.empty()) {
+        const Point3 at = pass.moves.back().to;
+        emit(MoveKind::Rapid, {at.x_mm, at.y_mm, safe});
+    }
+    return pass;
+}
+
 }  // namespace caustic::planner

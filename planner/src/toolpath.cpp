@@ -17,6 +17,32 @@ PathLength passLength(const ToolpathPass& pass, const Point3& from) {
     return out;
 }
 
+const std::string& passTool(const Toolpath& path, const ToolpathPass& pass) {
+    return pass.tool.empty() ? path.tool : pass.tool;
+}
+
+std::vector<ToolRun> toolRuns(const Toolpath& path) {
+    std::vector<ToolRun> runs;
+    for (std::size_t k = 0; k < path.passes.size(); ++k) {
+        const std::string& t = passTool(path, path.passes[k]);
+        if (runs.empty() || runs.back().tool != t) runs.push_back({t, k, k});
+        runs.back().end_pass = k + 1;
+    }
+    return runs;
+}
+
+Toolpath runToolpath(const Toolpath& path, const ToolRun& run) {
+    Toolpath out;
+    out.machine = path.machine;
+    out.tool = run.tool;
+    out.park_mm = path.park_mm;
+    for (std::size_t k = run.first_pass; k < run.end_pass && k < path.passes.size(); ++k) {
+        out.passes.push_back(path.passes[k]);
+        out.passes.back().tool.clear();
+    }
+    return out;
+}
+
 Box3 toolpathBounds(const Toolpath& path) {
     Box3 box;
     for (const ToolpathPass& pass : path.passes)

@@ -72,12 +72,24 @@ class LineReader {
         return out;
     }
     double number(std::string_view key) { return numbers(keyed(key), 1)[0]; }
+    // "optional value" or "key value": the rest after the key; lastKey() says which.
+    std::string_view keyedOptional(std::string_view optional, std::string_view key) {
+        const std::string_view line = expect();
+        for (const std::string_view k : {optional, key})
+            if (line.substr(0, k.size()) == k && (line.size() == k.size() || line[k.size()] == ' ')) {
+                last_key_ = k;
+                return line.size() > k.size() ? line.substr(k.size() + 1) : std::string_view();
+            }
+        fail("expected '" + std::string(key) + "'");
+    }
+    std::string_view lastKey() const { return last_key_; }
 
   private:
     const std::string& text_;
     std::string what_;
     std::size_t pos_ = 0;
     int number_ = 0;
+    std::string_view last_key_;
 };
 
 }  // namespace
@@ -104,7 +116,10 @@ std::string formatToolpath(const Toolpath& path) {
         checkName(p.name, "pass");
         if (p.layer_z_mm.size() != p.layer_first_move.size())
             throw InputError("pass " + p.name + ": layer_z_mm and layer_first_move differ in size");
-        out += "pass " + p.name + "\naxis ";
+        checkName(p.tool, "pass tool");
+        out += "pass " + p.name + '\n';
+        if (!p.tool.empty()) out += "tool " + p.tool + '\n';
+        out += "axis ";
         out += p.raster_axis;
         auto field = [&](const char* key, double v) {
             out += '\n';
@@ -147,7 +162,11 @@ Toolpath parseToolpath(const std::string& text, const std::string& what) {
         if (line.substr(0, 5) != "pass " && line != "pass") r.fail("expected 'pass'");
         ToolpathPass p;
         p.name = line.size() > 5 ? std::string(line.substr(5)) : std::string();
-        const std::string_view axis = r.keyed("axis");
+        std::string_view axis = r.keyedOptional("tool", "axis");
+        if (r.lastKey() == "tool") {
+            p.tool = std::string(axis);
+            axis = r.keyed("axis");
+        }
         if (axis != "x" && axis != "y") r.fail("axis must be x or y");
         p.raster_axis = axis[0];
         p.stepover_mm = r.number("stepover_mm");

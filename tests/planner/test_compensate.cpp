@@ -136,3 +136,26 @@ TEST(Compensate, TheShankShoulderStopsAFlatEndMillAboveAWiderPit) {
     const Heightmap b = compensateBruteForce(s, f);
     EXPECT_EQ(z.z_mm, b.z_mm);
 }
+
+TEST(Compensate, FlatEndMillsEqualBruteForceExactlyWithHoles) {
+    // The flat-level path (row segments) against every offset: a 1/8" end mill
+    // whose shank is its cutting diameter (one level), one on a wider shank (two
+    // levels), and a 1 mm one, on rough random surfaces with unconstrained holes.
+    struct Case { double d, shank, flute; };
+    for (const Case c : {Case{3.175, 3.175, 12.0}, Case{0.5, 1.2, 0.4}, Case{1.0, 3.175, 3.0}}) {
+        Tool tool;
+        tool.shape = CutterShape::FlatEnd;
+        tool.tip_diameter_mm = c.d;
+        tool.shank_diameter_mm = c.shank;
+        tool.flute_length_mm = c.flute;
+        const double pixel = 0.05;
+        const Footprint f = makeFootprint(tool, pixel);
+        Heightmap s = randomSurface(97, 61, pixel, 7, 0.3);
+        std::mt19937 rng(3);
+        for (int k = 0; k < 200; ++k) s.at(static_cast<int>(rng() % 97), static_cast<int>(rng() % 61)) = -std::numeric_limits<double>::infinity();
+        const Heightmap fast = compensate(s, f);
+        const Heightmap brute = compensateBruteForce(s, f);
+        EXPECT_EQ(fast.z_mm, brute.z_mm) << "d " << c.d << " shank " << c.shank;
+        EXPECT_LE(lastCompensateOffsetsPerSample(), 2.0 * (2 * f.radius_px + 1) * 2 + 1e-9);  // row segments, not offsets
+    }
+}

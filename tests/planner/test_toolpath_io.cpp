@@ -17,7 +17,8 @@ TEST(ToolpathFile, RoundTripsExactly) {
     std::uniform_real_distribution<double> u(-50.0, 50.0);
     for (int p = 0; p < 3; ++p) {
         ToolpathPass pass;
-        pass.name = p == 0 ? "draft" : "fine";
+        pass.name = p == 0 ? "rough" : "fine";
+        if (p == 0) pass.tool = "flat end mill 3.175 mm";  // a pass with a tool of its own
         pass.raster_axis = p == 1 ? 'y' : 'x';
         pass.stepover_mm = 0.16 / (p + 1);
         pass.feed_mm_s = 1.0 / 3.0;
@@ -41,6 +42,7 @@ TEST(ToolpathFile, RoundTripsExactly) {
     for (std::size_t p = 0; p < path.passes.size(); ++p) {
         const ToolpathPass &a = path.passes[p], &b = back.passes[p];
         EXPECT_EQ(a.name, b.name);
+        EXPECT_EQ(a.tool, b.tool);
         EXPECT_EQ(a.raster_axis, b.raster_axis);
         EXPECT_EQ(a.stepover_mm, b.stepover_mm);
         EXPECT_EQ(a.feed_mm_s, b.feed_mm_s);
@@ -53,6 +55,18 @@ TEST(ToolpathFile, RoundTripsExactly) {
         EXPECT_EQ(a.moves, b.moves);
     }
     EXPECT_EQ(formatToolpath(back), formatToolpath(path));
+    // Two tools: the rough pass's, then the toolpath's for the rest.
+    const std::vector<ToolRun> runs = toolRuns(back);
+    ASSERT_EQ(runs.size(), 2u);
+    EXPECT_EQ(runs[0].tool, "flat end mill 3.175 mm");
+    EXPECT_EQ(runs[0].first_pass, 0u);
+    EXPECT_EQ(runs[0].end_pass, 1u);
+    EXPECT_EQ(runs[1].tool, path.tool);
+    EXPECT_EQ(runs[1].end_pass, path.passes.size());
+    const Toolpath second = runToolpath(back, runs[1]);
+    EXPECT_EQ(second.tool, path.tool);
+    ASSERT_EQ(second.passes.size(), path.passes.size() - 1);
+    EXPECT_EQ(second.passes[0].moves, path.passes[1].moves);
 }
 
 TEST(ToolpathFile, MalformedFilesNameTheLine) {

@@ -23,7 +23,7 @@ void writePlanDirectory(const std::filesystem::path& dir, const planner::Plan& p
                         const planner::Tool& tool, const planner::Stock& stock, const planner::PlanOptions& options,
                         const std::string& surface_name, double surface_pixel_mm);
 
-// The passes of a plan directory, in order (draft.ctp, then fine.ctp; either may be absent).
+// The passes of a plan directory, in order (rough.ctp, rest.ctp, draft.ctp, fine.ctp; any may be absent).
 planner::Toolpath readPlanToolpath(const std::filesystem::path& plan_dir);
 
 }  // namespace caustic::pipeline

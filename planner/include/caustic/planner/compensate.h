@@ -37,6 +37,9 @@ Heightmap compensateBruteForce(const Heightmap& surface, const Footprint& footpr
 // sample stops as soon as the highest S within the offsets' reach (block
 // maxima over nested squares) minus the next phi cannot beat the best found;
 // the skipped offsets are provably no higher, so the maximum is unchanged.
+// A profile of at most four flat levels (a flat end mill) goes another way,
+// also exact: the maximum over each level's disc from row segments (sparse
+// tables of maxima along the rows), minus the level's phi.
 Heightmap compensate(const Heightmap& surface, const Footprint& footprint, const CompensateOptions& options = {});
 
 // Statistics of the last compensate() call on this thread, for the benchmark:

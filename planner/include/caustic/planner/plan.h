@@ -27,11 +27,18 @@ struct PlanOptions {
     bool draft = true;            // plan the draft pass
     bool fine = true;             // plan the fine pass
     bool simulate = true;         // sweep the passes through the stock: as-milled heightmaps and their figures
+    // A roughing tool (a flat or ball end mill): it roughs first in layers of its own (its [draft]
+    // conditions), leaving its draft.leave_mm; the tool's draft then cuts only the rest (RestOptions)
+    // where the simulated material is left above its own target, then the fine pass as without it.
+    std::optional<Tool> rough_tool;
+    RestOptions rest;
 };
 
 // What the simulation says about a pass, over the part's footprint (not the moat).
 struct MilledFigures {
-    double max_gouge_mm = 0.0;        // deepest cut below the target (surface, plus the leave after the draft)
+    std::string tool;                 // the tool that cut the pass
+    double target_leave_mm = 0.0;     // the target: the surface plus this (the pass's leave; 0 for the fine pass)
+    double max_gouge_mm = 0.0;        // deepest cut below the target
     double max_residual_mm = 0.0;     // most material left above the target
     double rms_residual_mm = 0.0;
     double reached_fraction = 0.0;    // samples left within tolerance + 1e-6 of the target
@@ -39,14 +46,14 @@ struct MilledFigures {
 };
 
 struct PlanTimings {
-    double compensate_s = 0.0, draft_s = 0.0, fine_s = 0.0, estimate_s = 0.0, simulate_s = 0.0;
+    double compensate_s = 0.0, rough_s = 0.0, draft_s = 0.0, fine_s = 0.0, estimate_s = 0.0, simulate_s = 0.0;
 };
 
 struct Plan {
     PartPlacement placement;
     Heightmap part;         // the target top face, machine frame, with the moat
     Heightmap compensated;  // the lowest safe tip height over it
-    Toolpath toolpath;      // passes: draft (if planned), then fine (if planned)
+    Toolpath toolpath;      // passes: rough and rest (with a roughing tool) or draft (if planned), then fine (if planned)
     TimeEstimate estimate;
     std::vector<Heightmap> milled;      // with simulate: the stock after each pass
     std::vector<MilledFigures> figures; // with simulate: one per pass
@@ -55,7 +62,9 @@ struct Plan {
 };
 
 // Throws InputError (naming `what`) for a surface, machine, tool or stock that
-// cannot be planned: see checkSurface, validate and checkPlacement.
+// cannot be planned: see checkSurface, validate and checkPlacement. With a
+// roughing tool the rough pass is simulated even without `simulate` (the rest
+// needs what it leaves).
 Plan planSurface(const Surface& surface, const Machine& machine, const Tool& tool, const Stock& stock,
                  const PlanOptions& options, const std::string& what, const Progress& progress = {});
 

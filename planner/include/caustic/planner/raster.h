@@ -44,6 +44,26 @@ ToolpathPass planFinePass(const Heightmap& compensated, const Tool& tool, const 
 ToolpathPass planDraftPass(const Heightmap& compensated, const Tool& tool, const Machine& machine,
                            const RasterOptions& options);
 
+// Rest machining after another tool: the draft pass (its layers, lines and
+// path max(target, level) as planDraftPass), cut only where the tip would take
+// material. `touch` is the lowest tip height at which this tool meets what the
+// earlier passes left (compensate() of that material with this tool's
+// footprint); a sample needs cutting in a layer when its path lies more than
+// `tolerance_mm` below both `touch` and the previous layer's path there. Runs
+// of needed samples on a line, a sample wider each side, are joined when the
+// gap between them is under `bridge_mm` (cut through on the path); otherwise
+// the tip hops: up to `clearance_mm` above `touch` along the way (never above
+// the safe height), across, down at rapid speed to `clearance_mm` above
+// `touch` at the next run, then plunges. A next run closer than `bridge_mm`
+// whose straight link stays above the target is reached by cutting across.
+struct RestOptions {
+    double tolerance_mm = 0.05;  // material thinner than this above the draft's target is left to the fine pass (mm)
+    double bridge_mm = 2.0;      // gaps shorter than this are cut through rather than hopped (mm)
+    double clearance_mm = 0.5;   // hops clear the material by this (mm)
+};
+ToolpathPass planRestDraftPass(const Heightmap& compensated, const Heightmap& touch, const Tool& tool,
+                               const Machine& machine, const RasterOptions& options, const RestOptions& rest = {});
+
 // One-sided simplification of a run of samples (s_k, z_k), s increasing or
 // decreasing: indices kept and their heights v_k with z_k <= v_k <= z_k + tol
 // at every sample k (interpolated between kept ones). Ends kept, exact.

@@ -35,7 +35,8 @@ struct ToolpathMove {
 // One pass (draft or fine): its moves and the speeds they run at. A pass
 // starts and ends at safe_z_mm; its first move is a Rapid.
 struct ToolpathPass {
-    std::string name;               // "draft" or "fine"
+    std::string name;               // "rough", "draft", "rest" or "fine"
+    std::string tool;               // the tool that cuts it (its file's name); empty: the toolpath's tool
     char raster_axis = 'x';         // the axis the raster lines run along: 'x' or 'y'
     double stepover_mm = 0.02;      // spacing of the raster lines (mm)
     double feed_mm_s = 5.0;         // cutting feed (mm/s)
@@ -50,10 +51,23 @@ struct ToolpathPass {
 
 struct Toolpath {
     std::string machine;        // the machine file's name, e.g. "Roland EGX-600"
-    std::string tool;           // the tool file's name, e.g. "C2-171-010K"
+    std::string tool;           // the tool file's name, e.g. "C2-171-010K": the one that cuts every pass without its own
     Point3 park_mm;             // where the job leaves the tool when it ends (raised)
     std::vector<ToolpathPass> passes;
 };
+
+// The tool that cuts a pass: its own, or the toolpath's.
+const std::string& passTool(const Toolpath& path, const ToolpathPass& pass);
+
+// The passes in runs cut by one tool, in order: between two runs the operator changes the tool.
+struct ToolRun {
+    std::string tool;
+    std::size_t first_pass = 0, end_pass = 0;  // passes [first_pass, end_pass)
+};
+std::vector<ToolRun> toolRuns(const Toolpath& path);
+
+// A run's passes as a toolpath of their own (its tool the toolpath's, park and machine the same).
+Toolpath runToolpath(const Toolpath& path, const ToolRun& run);
 
 // Length of the path a pass's tip travels from `from`, over all its moves (mm);
 // and the part of it that is Cut or Plunge.

@@ -8,6 +8,7 @@
 //   tool <name to the end of the line>
 //   park <x> <y> <z>
 //   pass <name to the end of the line>
+//   tool <name to the end of the line>   (optional: the pass's own tool, when not the toolpath's)
 //   axis <x|y>
 //   stepover_mm <v>
 //   feed_mm_s <v>
