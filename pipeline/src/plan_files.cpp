@@ -134,6 +134,8 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
     out["estimate_model"] = {{"acceleration_mm_s2", machine.acceleration_mm_s2},
                              {"junction_deviation_mm", machine.junction_deviation_mm},
                              {"note", "trapezoidal velocity model; the EGX-600's acceleration is unverified"}};
+    if (plan.touch_off_mm)
+        out["touch_off_mm"] = {plan.touch_off_mm->x_mm, plan.touch_off_mm->y_mm, plan.touch_off_mm->z_mm};
     out["max_slope_across_lines"] = plan.max_slope;
     out["timing_s"] = {{"compensate", plan.timings.compensate_s},
                        {"rough", plan.timings.rough_s},

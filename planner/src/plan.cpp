@@ -8,6 +8,7 @@
 #include "caustic/core/util/error.h"
 #include "caustic/planner/compensate.h"
 #include "caustic/planner/removal.h"
+#include "caustic/planner/touch_off.h"
 
 namespace caustic::planner {
 namespace {
@@ -133,6 +134,11 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
         plan.timings.fine_s = since(t0);
     }
     checkToolpathFits(plan.toolpath, stock, machine);
+    if (o.rough_tool) {
+        std::vector<double> reach;
+        for (const Tool* t : cutters) reach.push_back(footprintRadius(*t));
+        plan.touch_off_mm = touchOffPoint(plan.toolpath, reach, stock.size_x_mm, stock.size_y_mm);
+    }
 
     t0 = std::chrono::steady_clock::now();
     plan.estimate = estimateTime(plan.toolpath, machine);

@@ -9,6 +9,7 @@
 #include "caustic/planner/plan.h"
 #include "caustic/planner/raster.h"
 #include "caustic/planner/removal.h"
+#include "caustic/planner/touch_off.h"
 #include "test_support.h"
 
 using namespace caustic;
@@ -197,7 +198,8 @@ TEST(TwoTools, PlanSurfaceRoughsRestsAndFinishesWithFiguresPerPass) {
             s.at(i, j) = static_cast<float>(t);
         }
     Stock stock;
-    stock.size_x_mm = stock.size_y_mm = 20.0;
+    stock.size_x_mm = 30.0;  // room beside the part for the touch-off point
+    stock.size_y_mm = 20.0;
     PlanOptions o;
     o.rough_tool = roughTool();
     const Tool cone;
@@ -213,6 +215,16 @@ TEST(TwoTools, PlanSurfaceRoughsRestsAndFinishesWithFiguresPerPass) {
         EXPECT_EQ(runs[0].tool, "flat end mill 3.175 mm");
         EXPECT_EQ(runs[1].tool, cone.name);
         EXPECT_EQ(plan.estimate.passes.size(), 3u);
+        // Both tools touch off on the same uncut point of the top face.
+        ASSERT_TRUE(plan.touch_off_mm.has_value());
+        const Point3 t = *plan.touch_off_mm;
+        EXPECT_EQ(t.z_mm, 0.0);
+        EXPECT_TRUE(t.x_mm > 0.5 && t.x_mm < stock.size_x_mm - 0.5 && t.y_mm > 0.5 && t.y_mm < stock.size_y_mm - 0.5);
+        for (std::size_t k = 0; k < plan.toolpath.passes.size(); ++k) {
+            const double reach = k == 0 ? 3.175 / 2 : cone.shank_diameter_mm / 2;
+            for (const ToolpathMove& mv : plan.toolpath.passes[k].moves)
+                if (mv.to.z_mm < 0.0) ASSERT_GE(std::hypot(mv.to.x_mm - t.x_mm, mv.to.y_mm - t.y_mm), reach + 0.5);
+        }
         if (!simulate) {
             EXPECT_TRUE(plan.figures.empty());
             continue;
@@ -240,4 +252,16 @@ TEST(TwoTools, PlanSurfaceRoughsRestsAndFinishesWithFiguresPerPass) {
     bad.rough_tool->draft.leave_mm = 0.1;
     EXPECT_NE(caustic::test::inputErrorOf([&] { planSurface(s, Machine{}, cone, stock, bad, "test"); }).find("leave_mm"),
               std::string::npos);
+}
+
+TEST(TwoTools, NoTouchOffPointWhenThePassesCutTheWholeTop) {
+    Toolpath path;
+    ToolpathPass p;
+    p.moves = {{MoveKind::Rapid, {1.0, 1.0, 5.0}}, {MoveKind::Plunge, {1.0, 1.0, -1.0}}, {MoveKind::Cut, {19.0, 19.0, -1.0}}};
+    path.passes = {p};
+    EXPECT_FALSE(touchOffPoint(path, {1.0}, 20.0, 20.0).has_value());  // cut out to 0 .. 20
+    const std::optional<Point3> t = touchOffPoint(path, {1.0}, 30.0, 20.0);  // a 10 mm strip on the right
+    ASSERT_TRUE(t.has_value());
+    EXPECT_DOUBLE_EQ(t->x_mm, 25.0);
+    EXPECT_DOUBLE_EQ(t->y_mm, 10.0);
 }

@@ -57,6 +57,7 @@ struct Plan {
     TimeEstimate estimate;
     std::vector<Heightmap> milled;      // with simulate: the stock after each pass
     std::vector<MilledFigures> figures; // with simulate: one per pass
+    std::optional<Point3> touch_off_mm; // with a roughing tool: where each tool's Z origin is set (touchOffPoint), if anywhere
     double max_slope = 0.0;             // steepest slope of the part across the lines
     PlanTimings timings;
 };
