@@ -104,6 +104,10 @@ void runPost(const PostCommand& c) {
         lang = postproc::languageOfFile(c.output);
     }
     const Plan plan = readPlan(c.plan_dir);
+    // One program cannot stop for a tool change: until post writes one program per tool, refuse.
+    if (const std::vector<planner::ToolRun> runs = planner::toolRuns(plan.toolpath); runs.size() > 1)
+        throw InputError(c.plan_dir.string() + ": the plan changes tools (" + runs[0].tool + ", then " + runs[1].tool +
+                         "); posting a tool change is not supported yet");
     planner::Stock stock;
     if (c.stock) {
         stock = pipeline::readStock(*c.stock, machine);

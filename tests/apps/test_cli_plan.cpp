@@ -66,6 +66,32 @@ TEST(CliPlan, WritesBothPassesThePlanAndThePreviews) {
     EXPECT_EQ(t.passes[1].moves.size(), j["passes"][1]["moves"].get<std::size_t>());
 }
 
+TEST(CliPlan, ARoughingToolRoughsThenTheCutterRestsAndFinishesAndPostRefusesTheToolChange) {
+    TempDir dir;
+    writeSurface(dir / "s.pfm", dimple());
+    const auto r = runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " +
+                                  kConfigs + "/stock/pmma-50x50x8.toml --rough-tool " + kConfigs + "/tools/flat-3.175mm.toml",
+                              dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::ifstream in(dir / "plan" / "plan.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["toolpaths"], (nlohmann::json{"rough.ctp", "rest.ctp", "fine.ctp"}));
+    EXPECT_EQ(j["rough_tool"]["name"], "flat end mill 3.175 mm");
+    EXPECT_EQ(j["passes"][0]["tool"], "flat end mill 3.175 mm");
+    EXPECT_FALSE(j["passes"][1].contains("tool"));  // the plan's own cutter
+    for (const auto& p : j["passes"]) EXPECT_LE(p["gouge"]["max_mm"].get<double>(), 1e-6) << p["name"];
+    EXPECT_EQ(j["passes"][0]["leave_mm"].get<double>(), 0.2);
+    ASSERT_TRUE(j.contains("touch_off_mm"));
+    EXPECT_EQ(j["touch_off_mm"][2].get<double>(), 0.0);
+    const planner::Toolpath t = pipeline::readPlanToolpath(dir / "plan");
+    ASSERT_EQ(t.passes.size(), 3u);
+    EXPECT_EQ(planner::toolRuns(t).size(), 2u);
+    const auto post = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "job.rml").string() + "'", dir.path());
+    EXPECT_EQ(post.exit_code, 2);
+    EXPECT_NE(post.err.find("changes tools"), std::string::npos) << post.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "job.rml"));
+}
+
 TEST(CliPlan, BadInputIsOneLineExitTwoNothingWritten) {
     TempDir dir;
     writeSurface(dir / "s.pfm", dimple());

@@ -10,6 +10,7 @@
 #include "caustic/planner/raster.h"
 #include "caustic/planner/removal.h"
 #include "caustic/planner/touch_off.h"
+#include "caustic/pipeline/config/machine_config.h"
 #include "test_support.h"
 
 using namespace caustic;
@@ -264,4 +265,22 @@ TEST(TwoTools, NoTouchOffPointWhenThePassesCutTheWholeTop) {
     ASSERT_TRUE(t.has_value());
     EXPECT_DOUBLE_EQ(t->x_mm, 25.0);
     EXPECT_DOUBLE_EQ(t->y_mm, 10.0);
+}
+
+TEST(TwoTools, TheShippedEndMillFileIsTheOneTheseTestsCut) {
+    const Tool f = pipeline::readTool(std::string(CAUSTIC_SOURCE_DIR) + "/configs/tools/flat-3.175mm.toml");
+    const Tool t = roughTool();
+    EXPECT_EQ(f.name, t.name);
+    EXPECT_EQ(f.shape, t.shape);
+    EXPECT_EQ(f.tip_diameter_mm, t.tip_diameter_mm);
+    EXPECT_EQ(f.shank_diameter_mm, t.shank_diameter_mm);
+    EXPECT_EQ(f.flute_length_mm, t.flute_length_mm);
+    for (const auto& [a, b] : {std::pair{f.draft, t.draft}, std::pair{f.fine, t.fine}}) {
+        EXPECT_EQ(a.stepover_mm, b.stepover_mm);
+        EXPECT_EQ(a.feed_mm_s, b.feed_mm_s);
+        EXPECT_EQ(a.plunge_feed_mm_s, b.plunge_feed_mm_s);
+        EXPECT_EQ(a.spindle_rpm, b.spindle_rpm);
+        EXPECT_EQ(a.leave_mm, b.leave_mm);
+    }
+    EXPECT_EQ(f.draft.max_layer_mm, t.draft.max_layer_mm);
 }
