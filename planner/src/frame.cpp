@@ -88,6 +88,41 @@ Heightmap machineHeightmap(const Surface& s, const PartPlacement& pl, int margin
     return h;
 }
 
+NodeGrid latticeFaceGrid(const PartPlacement& pl, double p) {
+    if (!(p > 0.0) || !std::isfinite(p)) throw InputError("the as-milled face's pitch must be > 0 mm, got " + std::to_string(p));
+    const long kx0 = std::lround(std::ceil(pl.machine_x0_mm / p - 1e-9)), kx1 = std::lround(std::floor((pl.machine_x0_mm + pl.width_mm) / p + 1e-9));
+    const long ky0 = std::lround(std::ceil(pl.machine_y0_mm / p - 1e-9)), ky1 = std::lround(std::floor((pl.machine_y0_mm + pl.height_mm) / p + 1e-9));
+    NodeGrid g;
+    g.pixel_mm = p;
+    g.nx = static_cast<int>(kx1 - kx0 + 1);
+    g.ny = static_cast<int>(ky1 - ky0 + 1);
+    g.x0_mm = (static_cast<double>(kx0) - 0.5) * p;
+    g.y0_mm = (static_cast<double>(ky0) - 0.5) * p;
+    return g;
+}
+
+Surface opticsFaceShell(const NodeGrid& g, const PartPlacement& pl, const Surface& design) {
+    Surface out;
+    out.nx = g.nx;
+    out.ny = g.ny;
+    out.pixel_mm = g.pixel_mm;
+    out.base_thickness_mm = design.base_thickness_mm;
+    out.ior = design.ior;
+    out.distance_mm = design.distance_mm;
+    out.reflective = design.reflective;
+    // Sample (0, ny - 1) is machine node (0, 0); the lower-left corner is half a pitch below sample (0, 0).
+    const Point3 top_left = opticsFromMachine(pl, {g.xMm(0), g.yMm(g.ny - 1), pl.floor_z_mm});
+    out.origin_mm = Eigen::Vector2d(top_left.x_mm - 0.5 * g.pixel_mm, top_left.y_mm - 0.5 * g.pixel_mm);
+    out.thickness_mm.assign(static_cast<std::size_t>(g.nx) * g.ny, 0.0f);
+    return out;
+}
+
+void setFaceTile(Surface& shell, const PartPlacement& pl, int i0, int j0, int w, int h, const double* z) {
+    for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i)
+            shell.at(i0 + i, shell.ny - 1 - (j0 + j)) = static_cast<float>(z[static_cast<std::size_t>(j) * w + i] - pl.floor_z_mm);
+}
+
 Surface opticsSurface(const Heightmap& m, const PartPlacement& pl, const Surface& design) {
     const double p = design.pixel_mm;
     const double fi = (pl.machine_x0_mm - m.x0_mm) / p, fj = (pl.machine_y0_mm - m.y0_mm) / p;

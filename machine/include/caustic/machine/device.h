@@ -13,6 +13,7 @@
 
 #include "caustic/planner/cutter.h"
 #include "caustic/planner/heightmap.h"
+#include "caustic/planner/swept_face.h"
 #include "caustic/postproc/canonical_move.h"
 
 namespace caustic::machine {
@@ -73,5 +74,12 @@ class Device {
 // (planner/removal.h) swept along what it executed, from `start`.
 planner::Heightmap milledStock(const planner::Heightmap& stock, const std::vector<postproc::CanonicalMove>& moves,
                                const planner::Tool& tool);
+
+// The as-milled face at a fine pitch from the same moves, exact along each one
+// (planner/swept_face.h: straight moves between the commanded points, the tip's
+// height in the machine's mechanical steps, the cone cutter), tile by tile.
+planner::SweptFaceStats milledFace(const std::vector<postproc::CanonicalMove>& moves, const planner::Tool& tool,
+                                   const planner::NodeGrid& grid, const planner::SweptFaceOptions& options,
+                                   const planner::FaceTileSink& sink);
 
 }  // namespace caustic::machine

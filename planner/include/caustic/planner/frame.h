@@ -12,6 +12,7 @@
 #include "caustic/planner/heightmap.h"
 #include "caustic/planner/machine.h"
 #include "caustic/planner/stock.h"
+#include "caustic/planner/swept_face.h"
 #include "caustic/planner/toolpath.h"
 
 namespace caustic::planner {
@@ -56,6 +57,19 @@ Heightmap machineHeightmap(const Surface& surface, const PartPlacement& placemen
 // (ior, distance, base thickness, reflective). Throws InputError if the heightmap
 // does not cover the footprint on the design's grid.
 Surface opticsSurface(const Heightmap& milled, const PartPlacement& placement, const Surface& design);
+
+// The nodes of a fine as-milled face (swept_face.h) on the machine's lattice:
+// every pixel_mm from the work origin, covering the placement's footprint with
+// its edges (so a 0.01 mm pitch puts a node on every lattice point, and the
+// fine pass's lines, on lattice rows, on node rows). Throws InputError for a
+// pitch <= 0.
+NodeGrid latticeFaceGrid(const PartPlacement& placement, double pixel_mm);
+
+// An optics-frame Surface whose samples are those nodes (machine row j is
+// sample row ny - 1 - j), with the design's optics and thickness 0; a face's
+// machine z goes in as T = z - floor (setFaceTile).
+Surface opticsFaceShell(const NodeGrid& grid, const PartPlacement& placement, const Surface& design);
+void setFaceTile(Surface& shell, const PartPlacement& placement, int i0, int j0, int w, int h, const double* z_mm);
 
 // The table frame (the machine's own coordinates, stock.h) of a machine-frame point.
 Point3 tableFromMachine(const Stock& stock, const Point3& machine);
