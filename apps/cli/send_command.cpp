@@ -37,7 +37,11 @@ std::atomic<int> g_control{0};
 extern "C" void onSignal(int sig) {
     if (sig == SIGUSR1) g_control.store(static_cast<int>(machine::StreamControl::pause));
     else if (sig == SIGUSR2) g_control.store(static_cast<int>(machine::StreamControl::run));
-    else g_control.store(static_cast<int>(machine::StreamControl::abort));
+    else if (g_control.exchange(static_cast<int>(machine::StreamControl::abort)) == static_cast<int>(machine::StreamControl::abort)) {
+        // A second Ctrl-C while the safe stop runs: the operator wants out now.
+        std::signal(sig, SIG_DFL);
+        std::raise(sig);
+    }
 }
 
 planner::Machine loadMachine(const std::optional<std::filesystem::path>& path) {
@@ -143,6 +147,7 @@ void addSendCommand(CLI::App& app, SendCommand& c, bool& selected) {
     sub->add_option("--flow", c.flow, "Flow control: rtscts, dtrdsr, xonxoff or none (default rtscts for RML-1, none for G-code)");
     sub->add_option("--grbl-mode", c.grbl_mode, "G-code streaming: char-count (default) or send-response");
     sub->add_option("--machine", c.machine, "Machine file (default: the built-in Roland EGX-600)");
+    sub->add_option("--stock", c.stock, "With --simulate: stock file for the travel limits, as dry-run (default: the built-in stock)");
     sub->add_option("--poll-s", c.poll_interval_s, "Status query interval (s, default 0.25)");
     sub->add_option("--reply-timeout-s", c.reply_timeout_s, "An unanswered query means a stalled device (s, default 5)");
     sub->add_option("--stall-timeout-s", c.stall_timeout_s, "No progress for this long past the time model: stalled (s, default 10)");
@@ -178,6 +183,7 @@ void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& c, bool& selected) {
     sub->add_option("--error-code", c.error_code, "Fault: with this code (ESC.E; grbl error:N)");
     sub->add_option("--garbage-after", c.garbage_after, "Fault: answer garbage after this many commands");
     sub->add_option("--hangup-after", c.hangup_after, "Fault: close the pty after this many commands, then open a new one");
+    sub->add_flag("--mute", c.mute, "rml: answer no status queries, only the handshake (a flow-control-only mill)");
     sub->add_flag("--power-cut", c.power_cut, "Fault: with --hangup-after, the device also loses power (its buffer and modal state)");
     sub->add_option("--idle-exit-s", c.idle_exit_s, "Exit after this long with nothing to do (s)");
     sub->callback([&selected] { selected = true; });
@@ -192,17 +198,23 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     settings.flow = machine::parseFlowControl(c.flow.value_or(gcode ? "none" : "rtscts"));
     machine::checkSettings(settings);
     const machine::GrblMode grbl_mode = machine::parseGrblMode(c.grbl_mode);
-    const planner::Machine m = loadMachine(c.machine);
-    postproc::ReadOptions read;
-    read.machine = m;
-    const postproc::ParsedProgram program = loadProgram(c.program, read);
-    const std::size_t n = program.program.commands.size();
-
     machine::StreamOptions o;
     o.poll_interval_s = c.poll_interval_s;
     o.reply_timeout_s = c.reply_timeout_s;
     o.stall_timeout_s = c.stall_timeout_s;
     o.grbl_mode = grbl_mode;
+    o.flow_control = c.simulate || settings.flow != machine::FlowControl::none;
+    machine::validate(o);
+    if (c.stock && !c.simulate) throw InputError("send: --stock is for --simulate (the simulator's travel limits)");
+    const planner::Machine m = loadMachine(c.machine);
+    const planner::Stock stock = c.stock ? readStock(*c.stock, m) : planner::Stock{};
+    postproc::ReadOptions read;
+    read.machine = m;
+    const postproc::ParsedProgram program = loadProgram(c.program, read);
+    const std::size_t n = program.program.commands.size();
+    if (!program.errors.empty()) throw InputError("send: the program has errors: " + program.errors.front().describe());
+    machine::checkSpindleOnWhileCutting(program);
+
     std::optional<machine::Journal> journal;
     const std::uint64_t hash = machine::programHash(program.program.text);
     if (c.journal) {
@@ -214,9 +226,20 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
             if (s.program_hash != hash || s.commands != n)
                 throw InputError(c.journal->string() + ": the journal is of another program (or the program changed)");
             if (s.finished) throw InputError(c.journal->string() + ": the job already finished");
-            o.resume_from = s.done;
+            const machine::ResumePoint at = machine::resumePoint(program, s, static_cast<std::size_t>(m.rml_buffer_bytes));
+            o.resume_from = at.from;
+            if (at.start_over)
+                spdlog::warn("{}: the mill did not confirm what ran, and among what may have to run again is a command that "
+                             "may not be repeated: the job starts over from its first command ({} commands, {} bytes, run "
+                             "again at most)",
+                             c.journal->string(), at.repeat_commands, at.repeat_bytes);
+            else if (at.unconfirmed)
+                spdlog::warn("{}: the mill did not confirm what ran: resuming at command {}, {} commands ({} bytes, at most "
+                             "rml_buffer_bytes = {} of the machine file behind the last one sent, and the one running) "
+                             "may run again, absolute moves along the same path",
+                             c.journal->string(), at.from + 1, at.repeat_commands, at.repeat_bytes, m.rml_buffer_bytes);
             // Check the re-entry before anything is opened.
-            if (s.done > 0) machine::reentryCommands(program, s.done, m, read, o);
+            if (at.from > 0) machine::reentryCommands(program, at.from, m, read, o);
         } else if (exists) {
             throw InputError(c.journal->string() + ": a journal exists; resume with --resume, or remove it to start over");
         }
@@ -228,8 +251,8 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     std::unique_ptr<machine::Transport> link;
     std::optional<machine::PortLock> lock;
     if (c.simulate) {
-        if (gcode)
-            device = std::make_unique<machine::GrblDevice>(m, machine::GrblDeviceOptions{}, read);
+        if (gcode)  // the travel limits dry-run enforces
+            device = std::make_unique<machine::GrblDevice>(m, grblLimits({}, m, stock), read);
         else
             device = std::make_unique<machine::RolandDevice>(m, machine::RolandDeviceOptions{}, read);
         device->keepMoves(false);
@@ -320,6 +343,7 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
 
 void runDeviceSim(const DeviceSimCommand& c) {
     if (c.dialect != "rml" && c.dialect != "gcode") throw InputError("device-sim: --dialect must be rml or gcode, got " + c.dialect);
+    if (c.mute && c.dialect != "rml") throw InputError("device-sim: --mute is for --dialect rml (grbl answers every line)");
     const planner::Machine m = loadMachine(c.machine);
     postproc::ReadOptions read;
     read.machine = m;
@@ -344,6 +368,7 @@ void runDeviceSim(const DeviceSimCommand& c) {
         o.resume_free_bytes = c.resume_free_bytes;
         o.faults = faults;
         o.faults.error_code = c.error_code.value_or(13);
+        o.answers_queries = !c.mute;
         owned = std::make_unique<machine::RolandDevice>(m, o, read);
     }
     machine::Device& device = *owned;

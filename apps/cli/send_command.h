@@ -30,6 +30,7 @@ struct SendCommand {
     std::optional<std::string> flow;           // default rtscts (RML-1), none (G-code)
     std::string grbl_mode = "char-count";      // G-code: char-count or send-response
     std::optional<std::filesystem::path> machine;  // machine file; default: the built-in EGX-600
+    std::optional<std::filesystem::path> stock;    // --simulate: the travel limits around it (default: the built-in stock)
     double poll_interval_s = 0.25;
     double reply_timeout_s = 5.0;
     double stall_timeout_s = 10.0;
@@ -61,6 +62,7 @@ struct DeviceSimCommand {
     long garbage_after = -1;
     long hangup_after = -1;
     bool power_cut = false;                        // with hangup_after: a power cut, not a pulled cable
+    bool mute = false;                             // rml: answer no status queries (flow control only)
     double idle_exit_s = 30.0;
 };
 

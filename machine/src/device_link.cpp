@@ -7,8 +7,8 @@
 
 namespace caustic::machine {
 
-SimulatedLink::SimulatedLink(Device& device, double bytes_per_s)
-    : device_(device), byte_s_(bytes_per_s > 0.0 ? 1.0 / bytes_per_s : 0.0) {}
+SimulatedLink::SimulatedLink(Device& device, double bytes_per_s, bool flow_control)
+    : device_(device), byte_s_(bytes_per_s > 0.0 ? 1.0 / bytes_per_s : 0.0), flow_control_(flow_control) {}
 
 void SimulatedLink::sleep(Millis timeout) {
     device_.advanceTo(device_.nowS() + 1e-3 * static_cast<double>(timeout.count()));
@@ -23,7 +23,7 @@ std::size_t SimulatedLink::write(std::string_view bytes, Millis timeout) {
         // buffer full: it goes out whatever the handshake says (RML-1's own ESC.B handshake
         // depends on this). Everything else waits for the line.
         if (bytes[sent] == 0x1b) escape_left_ = 3;
-        if (escape_left_ == 0 && !device_.flowReady()) {
+        if (escape_left_ == 0 && flow_control_ && !device_.flowReady()) {
             // Wait for the line on the device's clock: until its next event or the deadline.
             const double next = std::min(device_.nextEventS(), deadline);
             if (!(next > device_.nowS()) || !std::isfinite(next)) {

@@ -249,6 +249,12 @@ bool SerialTransport::clearToSend() {
     return (sig & (flow_ == FlowControl::rtscts ? SP_SIG_CTS : SP_SIG_DSR)) != 0;
 }
 
+std::size_t SerialTransport::queuedBytes() {
+    if (!port_) return 0;
+    const sp_return n = sp_output_waiting(port_);
+    return n > 0 ? static_cast<std::size_t>(n) : 0;
+}
+
 double SerialTransport::nowS() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }

@@ -31,8 +31,9 @@ StreamResult StreamSession::run() {
         throw InputError("resume: the journal says " + std::to_string(o_.resume_from) +
                          " commands are done, but the program has " + std::to_string(n));
     result_.done = o_.resume_from;
+    sent_done_ = o_.resume_from;
     prepare();
-    if (o_.journal && o_.resume_from > 0) o_.journal->resumed(o_.resume_from);
+    if (o_.journal && (o_.resume_from > 0 || o_.journal->reopened())) o_.journal->resumed(o_.resume_from);
     start_s_ = now();
     try {
         handshake();
@@ -47,6 +48,10 @@ StreamResult StreamSession::run() {
 }
 
 std::string StreamSession::confirmedText() const {
+    if (unconfirmed_)
+        return std::to_string(sent_done_) + " commands sent (up to " +
+               describeCommand(p_, sent_done_ == 0 ? 0 : sent_done_ - 1) +
+               "), none confirmed: the mill does not answer status queries";
     return std::to_string(result_.done) + " commands confirmed (up to " +
            describeCommand(p_, result_.done == 0 ? 0 : result_.done - 1) + ")";
 }
@@ -54,10 +59,10 @@ std::string StreamSession::confirmedText() const {
 void StreamSession::report(bool paused) {
     if (!o_.progress) return;
     StreamProgress pr;
-    pr.done = result_.done;
+    pr.done = unconfirmed_ ? sent_done_ : result_.done;
     pr.total = p_.program.commands.size();
     pr.elapsed_s = now() - start_s_;
-    pr.eta_s = result_.done < suffix_s_.size() ? suffix_s_[result_.done] : 0.0;
+    pr.eta_s = pr.done < suffix_s_.size() ? suffix_s_[pr.done] : 0.0;
     pr.paused = paused;
     o_.progress(pr);
 }

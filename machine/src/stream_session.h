@@ -52,7 +52,7 @@ class StreamSession {
             queue_s_[i + 1] = queue_s_[i] + (items[i].index >= 0 ? times_[static_cast<std::size_t>(items[i].index)] : 60.0);
     }
 
-    // "N commands confirmed (up to command ...)".
+    // "N commands confirmed (up to command ...)"; unconfirmed: "N commands sent (up to ...), none confirmed ...".
     std::string confirmedText() const;
     // Calls the progress callback with what is confirmed, the time and the ETA.
     void report(bool paused);
@@ -78,6 +78,9 @@ class StreamSession {
     StreamResult result_;
     double start_s_ = 0.0;
     double last_progress_s_ = 0.0;  // when the device last took or finished something
+    // A mill that answers no status queries: progress is what was sent.
+    bool unconfirmed_ = false;
+    std::size_t sent_done_ = 0;     // program commands [0, sent_done_) on the wire
 };
 
 }  // namespace caustic::machine::detail

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "caustic/core/util/error.h"
 #include "caustic/machine/motion_clock.h"
@@ -92,6 +93,66 @@ std::vector<std::string> reentryCommands(const postproc::ParsedProgram& p, std::
     return r;
 }
 
+void validate(const StreamOptions& o) {
+    auto seconds = [](double v, const char* flag) {
+        if (!(v > 0.0 && v <= 86400.0))
+            throw InputError(std::string(flag) + " must be a number of seconds in (0, 86400], got " + formatSeconds(v));
+    };
+    seconds(o.poll_interval_s, "--poll-s");
+    seconds(o.reply_timeout_s, "--reply-timeout-s");
+    seconds(o.stall_timeout_s, "--stall-timeout-s");
+    seconds(o.write_timeout_s, "the write timeout");
+    if (!(o.spinup_s >= 0.0 && o.spinup_s <= 3600.0)) throw InputError("the spin-up dwell must be 0..3600 s, got " + formatSeconds(o.spinup_s));
+    if (!(o.plunge_feed_mm_s > 0.0 && std::isfinite(o.plunge_feed_mm_s)))
+        throw InputError("the plunge feed must be positive, got " + formatSeconds(o.plunge_feed_mm_s));
+}
+
+void checkSpindleOnWhileCutting(const postproc::ParsedProgram& p) {
+    for (const postproc::CanonicalMove& m : p.moves) {
+        if (m.motion != postproc::Motion::Feed || m.spindle_on) continue;
+        const double lowest_mm = std::min(m.from_mm.z_mm, m.to_mm.z_mm);
+        if (lowest_mm < -1e-9) {
+            char z[32];
+            std::snprintf(z, sizeof z, "%.3f", lowest_mm);
+            throw InputError("send: " + describeCommand(p, m.command) + " cuts below the stock's top (to z = " + z +
+                             " mm) with the spindle off; nothing was sent");
+        }
+    }
+}
+
+ResumePoint resumePoint(const postproc::ParsedProgram& p, const JournalState& j, std::size_t buffer_bytes) {
+    const std::size_t n = p.program.commands.size();
+    ResumePoint r;
+    r.from = std::min(n, std::max(j.done, j.resumed_at));
+    const std::size_t sent = std::min(n, j.sent);
+    if (sent <= r.from) return r;
+    r.unconfirmed = true;
+    auto bytesOf = [&](std::size_t c) {
+        return p.program.commands[c].kind == postproc::CommandKind::Comment ? std::size_t{0} : p.program.bytes(c).size();
+    };
+    // Commands [0, taken) certainly left the mill's buffer (whatever follows them
+    // on the wire fills it); the last of them may have been running.
+    std::size_t tail = 0, taken = 0;
+    for (std::size_t c = sent; c-- > 0;) {
+        if (tail >= buffer_bytes) {
+            taken = c + 1;
+            break;
+        }
+        tail += bytesOf(c);
+    }
+    const std::size_t certain = taken > 0 ? taken - 1 : 0;
+    if (certain > r.from) r.from = certain;
+    for (std::size_t c = r.from; c < sent; ++c)
+        if (!p.program.commands[c].repeatable) {
+            r.from = 0;
+            r.start_over = true;
+            break;
+        }
+    r.repeat_commands = sent - r.from;
+    for (std::size_t c = r.from; c < sent; ++c) r.repeat_bytes += bytesOf(c);
+    return r;
+}
+
 namespace {
 
 class RolandStreamer : public detail::StreamSession {
@@ -125,24 +186,39 @@ class RolandStreamer : public detail::StreamSession {
         }
     }
 
-    // Reads one CR-terminated answer, within the reply timeout.
-    std::string answer(const std::string& what) {
-        const double deadline = now() + o_.reply_timeout_s;
+    // Takes one CR-terminated answer from what has arrived, if there is one.
+    std::optional<std::string> takeAnswer() {
         for (;;) {
             const auto cr = rx_.find_first_of("\r\n");
-            if (cr != std::string::npos) {
-                std::string a = rx_.substr(0, cr);
-                rx_.erase(0, cr + 1);
-                if (a.empty()) continue;
-                return a;
-            }
-            if (now() >= deadline)
-                throw JobError("the device does not answer: no reply to " + what + " within " +
-                               formatSeconds(o_.reply_timeout_s) + " s; " + confirmedText());
-            char buf[256];
-            const std::size_t got = link_.read(buf, sizeof buf, Millis(20));
-            rx_.append(buf, got);
+            if (cr == std::string::npos) return std::nullopt;
+            std::string a = rx_.substr(0, cr);
+            rx_.erase(0, cr + 1);
+            if (!a.empty()) return a;
         }
+    }
+
+    // Reads what has arrived within `wait` into rx_.
+    void receive(Millis wait) {
+        char buf[256];
+        const std::size_t got = link_.read(buf, sizeof buf, wait);
+        rx_.append(buf, got);
+    }
+
+    // One answer within `timeout_s`, or none.
+    std::optional<std::string> answerWithin(double timeout_s) {
+        const double deadline = now() + timeout_s;
+        for (;;) {
+            if (auto a = takeAnswer()) return a;
+            if (now() >= deadline) return std::nullopt;
+            receive(Millis(20));
+        }
+    }
+
+    // Reads one answer within the reply timeout; none is a stalled device.
+    std::string answer(const std::string& what) {
+        if (auto a = answerWithin(o_.reply_timeout_s)) return *a;
+        throw JobError("the device does not answer: no reply to " + what + " within " + formatSeconds(o_.reply_timeout_s) +
+                       " s; " + confirmedText());
     }
 
     long number(const std::string& a, const std::string& what) {
@@ -157,25 +233,95 @@ class RolandStreamer : public detail::StreamSession {
         return v;
     }
 
-    // Waits for the device to be idle and learns its buffer's size.
+    // Waits for the device to be idle and learns its buffer's size; a device
+    // that does not answer the first ESC.O streams on flow control alone.
     void handshake() override {
         // ESC.K first: whatever the device still holds from an earlier session (a half-received
         // command after a pulled cable, commands past the journal) goes; the running one finishes.
         writeAll("\x1b.K", o_.write_timeout_s, "ESC.K");
+        writeAll("\x1b.O", o_.write_timeout_s, "ESC.O");
+        const std::optional<std::string> first = answerWithin(o_.reply_timeout_s);
+        if (!first) {
+            goMute();
+            return;
+        }
         const double deadline = now() + o_.stall_timeout_s + 60.0;
-        for (;;) {
-            writeAll("\x1b.O", o_.write_timeout_s, "ESC.O");
-            if (number(answer("ESC.O"), "ESC.O") == 8) break;
+        for (long idle = number(*first, "ESC.O"); idle != 8; idle = number(answer("ESC.O"), "ESC.O")) {
             if (now() > deadline) throw JobError("the device stays busy: it never became idle before the job");
             link_.sleep(Millis(100));
+            writeAll("\x1b.O", o_.write_timeout_s, "ESC.O");
         }
         writeAll("\x1b.E", o_.write_timeout_s, "ESC.E");
         const long e = number(answer("ESC.E"), "ESC.E");
         if (e != 0) spdlog::warn("{}: the device had error {} from before this job (cleared)", link_.name(), e);
+        learnBufferSize();
+        budget_end_ = static_cast<std::size_t>(buffer_size_);  // idle: its whole buffer is free
+        spdlog::debug("{}: idle, receive buffer {} bytes", link_.name(), buffer_size_);
+    }
+
+    void learnBufferSize() {
         writeAll("\x1b.B", o_.write_timeout_s, "ESC.B");
         buffer_size_ = number(answer("ESC.B"), "ESC.B");
         if (buffer_size_ <= 0) throw JobError("the device reports a receive buffer of " + std::to_string(buffer_size_) + " bytes");
-        spdlog::debug("{}: idle, receive buffer {} bytes", link_.name(), buffer_size_);
+    }
+
+    void goMute() {
+        if (!o_.flow_control)
+            throw JobError("the mill does not answer status queries and there is no flow control (--flow none): nothing "
+                           "would keep its buffer from overflowing; use the handshake it has (--flow dtrdsr, rtscts or "
+                           "xonxoff); nothing was sent");
+        spdlog::warn("{}: the mill does not answer status queries: progress is what was sent, not what ran", link_.name());
+        mute_ = true;
+        unconfirmed_ = true;
+        buffer_size_ = m_.rml_buffer_bytes;
+        last_probe_s_ = now();
+    }
+
+    // Mute: answers after all (a slow device, or one that woke up) mean queries again.
+    bool answersCame() {
+        receive(Millis(0));
+        if (rx_.find_first_of("\r\n") == std::string::npos) return false;
+        rx_.clear();
+        spdlog::info("{}: the mill answers status queries now: progress is what it ran", link_.name());
+        mute_ = false;
+        unconfirmed_ = false;
+        learnBufferSize();
+        last_progress_s_ = now();
+        return true;
+    }
+
+    // Mute: an ESC.O now and then between commands, while the line lets bytes through.
+    void probe() {
+        const double every_s = std::max(10.0, 4.0 * o_.reply_timeout_s);
+        if (now() - last_probe_s_ < every_s || !link_.clearToSend()) return;
+        writeAll("\x1b.O", o_.write_timeout_s, "ESC.O");
+        last_probe_s_ = now();
+    }
+
+    // The first item the mill may still hold (what follows it on the wire fills its buffer).
+    std::size_t firstItemMaybeHeld(std::size_t on_wire) const {
+        const std::size_t b = static_cast<std::size_t>(buffer_size_);
+        const std::size_t taken = on_wire > b ? on_wire - b : 0;
+        return static_cast<std::size_t>(
+            std::partition_point(items_.begin(), items_.end(), [&](const Item& it) { return it.end <= taken; }) -
+            items_.begin());
+    }
+
+    // Mute: what has gone out on the wire (the operating system's queue is not) goes to the journal.
+    std::size_t recordSent() {
+        const std::size_t on_wire = sent_ - std::min(sent_, link_.queuedBytes());
+        const std::size_t out = static_cast<std::size_t>(
+            std::partition_point(items_.begin(), items_.end(), [&](const Item& it) { return it.end <= on_wire; }) -
+            items_.begin());
+        std::size_t k = sent_done_;
+        for (std::size_t i = out; i > 0; --i)
+            if (items_[i - 1].index >= 0) {
+                k = std::max(k, static_cast<std::size_t>(items_[i - 1].index) + 1);
+                break;
+            }
+        sent_done_ = k;
+        if (o_.journal) o_.journal->sent(k, now());
+        return on_wire;
     }
 
     // ESC.O, ESC.E, ESC.B in one go; their answers update what is confirmed.
@@ -187,6 +333,8 @@ class RolandStreamer : public detail::StreamSession {
         const long free = number(answer("ESC.B"), "ESC.B");
         if (free < 0 || free > buffer_size_) throw JobError("garbage from the device: ESC.B says " + std::to_string(free) +
                                                             " bytes free of " + std::to_string(buffer_size_));
+        // Without flow control, what may go out before the next answer: what it has room for.
+        budget_end_ = std::max(budget_end_, sent_at + static_cast<std::size_t>(free));
         const std::size_t consumed = sent_at - std::min<std::size_t>(sent_at, static_cast<std::size_t>(buffer_size_ - free));
         // Items started: those that end within the consumed bytes.
         // (The ends grow along the items: a binary search, not a scan from the first
@@ -247,6 +395,7 @@ class RolandStreamer : public detail::StreamSession {
             const long zs = stepsUp(m_.safe_z_mm, read_);
             const std::string raise = "!PZ" + std::to_string(zs) + "," + std::to_string(zs) + ";PU;!MC0;";
             writeAll(raise, 30.0, "the raise");
+            if (mute_) return;  // nothing to wait on: it raises once it gets there
             const double deadline = now() + 120.0;
             for (;;) {
                 writeAll("\x1b.O", 10.0, "ESC.O");
@@ -258,27 +407,49 @@ class RolandStreamer : public detail::StreamSession {
         }
     }
 
+    std::string abortText() const {
+        if (!mute_)
+            return "aborted by the operator after " + std::to_string(result_.done) +
+                   " commands; the tool is raised and the spindle off";
+        return "aborted by the operator after " + std::to_string(sent_done_) +
+               " commands sent; the mill does not answer status queries: it raises the tool and stops the spindle "
+               "once it has run what it holds (up to " + std::to_string(buffer_size_) + " bytes)";
+    }
+
     void loop() override {
         std::size_t next = 0, offset = 0;
-        double last_poll = -1e300, last_report = -1e300;
+        double last_poll = -1e300, last_report = -1e300, abort_deadline = -1.0, held_since = -1.0;
+        std::size_t last_on_wire = 0;
         last_progress_s_ = now();
         bool paused = false;
         for (;;) {
             const int control = o_.control ? o_.control->load() : 0;
             if (control == static_cast<int>(StreamControl::abort)) {
-                if (offset != 0) {  // finish the half-sent command first: a command boundary
-                    sent_ += link_.write(items_[next].bytes.substr(offset), Millis(1000));
+                if (abort_deadline < 0.0) abort_deadline = now() + allowedStallS(confirmed_items_, next);
+                if (offset != 0 && now() < abort_deadline) {  // finish the half-sent command first: a command boundary
+                    const std::size_t w = link_.write(items_[next].bytes.substr(offset), Millis(100));
+                    offset += w;
+                    sent_ += w;
+                    result_.bytes_sent += w;
+                    if (offset == items_[next].bytes.size()) {
+                        ++next;
+                        offset = 0;
+                    }
                     continue;
                 }
-                poll();
+                // (Past the deadline ESC.K discards the half-sent command with the buffer.)
+                if (mute_) recordSent();
+                else poll();
                 safeStop();
-                throw JobError("aborted by the operator after " + std::to_string(result_.done) +
-                               " commands; the tool is raised and the spindle off");
+                throw JobError(abortText());
             }
             paused = control == static_cast<int>(StreamControl::pause) && offset == 0;
             bool wrote = false;
-            if (!paused && next < items_.size()) {
-                const std::size_t w = link_.write(items_[next].bytes.substr(offset), Millis(10));
+            const bool want = !paused && next < items_.size();
+            if (want && (o_.flow_control || mute_ || sent_ < budget_end_)) {
+                std::string_view rest = items_[next].bytes.substr(offset);
+                if (!o_.flow_control && !mute_) rest = rest.substr(0, budget_end_ - sent_);
+                const std::size_t w = link_.write(rest, Millis(10));
                 offset += w;
                 sent_ += w;
                 result_.bytes_sent += w;
@@ -289,10 +460,38 @@ class RolandStreamer : public detail::StreamSession {
                 }
             }
             const bool all_sent = next == items_.size();
+            if (mute_) {
+                const std::size_t on_wire = recordSent();
+                if (offset == 0 && answersCame()) continue;
+                if (offset == 0) probe();
+                // A stall: the handshake holds back (nothing goes out, nor leaves the
+                // operating system's queue) longer than what the mill may hold would take.
+                const bool moved = wrote || on_wire > last_on_wire;
+                last_on_wire = on_wire;
+                if (!moved && (want || on_wire < sent_)) {
+                    if (held_since < 0.0) held_since = now();
+                    last_progress_s_ = held_since;
+                    const double allowed = allowedStallS(firstItemMaybeHeld(on_wire), next);
+                    if (stalled(allowed))
+                        throw JobError("the device stalled: its handshake held the link for " +
+                                       formatSeconds(std::round(now() - held_since)) + " s (the time model allows " +
+                                       formatSeconds(std::round(allowed)) + " s); " + confirmedText());
+                } else {
+                    held_since = -1.0;
+                }
+                if (all_sent && on_wire == sent_) {
+                    drainMute(on_wire);
+                    break;
+                }
+                if (!wrote) link_.sleep(Millis(10));
+                reportEvery(last_report, paused);
+                continue;
+            }
             // Queries go between any two bytes: the device takes escapes on arrival.
             if (now() - last_poll >= o_.poll_interval_s) {
                 poll();
                 last_poll = now();
+                if (mute_) continue;
                 if (all_sent && idle_ && confirmed_items_ == items_.size()) break;
             } else if (!wrote) {
                 link_.sleep(Millis(std::max<long>(1, std::min<long>(20, std::lround(1000.0 * (o_.poll_interval_s - (now() - last_poll)))))));
@@ -309,12 +508,42 @@ class RolandStreamer : public detail::StreamSession {
         report(false);
     }
 
+    // Mute, everything on the wire: the time model's estimate of what the mill
+    // may still hold, watching the link (a hang-up is still a lost link).
+    void drainMute(std::size_t on_wire) {
+        const std::size_t from = firstItemMaybeHeld(on_wire);
+        const double until = now() + (queue_s_[items_.size()] - queue_s_[std::min(from, items_.size())]);
+        double last_report = -1e300;
+        while (now() < until) {
+            if (o_.control && o_.control->load() == static_cast<int>(StreamControl::abort)) {
+                safeStop();
+                throw JobError(abortText());
+            }
+            if (answersCame()) {  // it answers after all: wait for it to confirm
+                poll();
+                while (!(idle_ && confirmed_items_ == items_.size())) {
+                    link_.sleep(Millis(std::lround(1000.0 * o_.poll_interval_s)));
+                    poll();
+                }
+                return;
+            }
+            link_.sleep(Millis(20));
+            reportEvery(last_report, false);
+        }
+        if (o_.journal) o_.journal->sent(p_.program.commands.size(), now());
+        result_.done = p_.program.commands.size();
+        unconfirmed_ = false;
+    }
+
     std::vector<Item> items_;
     std::string rx_;
     std::size_t sent_ = 0;
     long buffer_size_ = 0;
+    std::size_t budget_end_ = 0;       // no flow control: send no further than this before the next ESC.B
     std::size_t confirmed_items_ = 0;
     bool idle_ = false;
+    bool mute_ = false;                // the mill answers no status queries
+    double last_probe_s_ = 0.0;
 };
 
 }  // namespace
@@ -322,6 +551,8 @@ class RolandStreamer : public detail::StreamSession {
 StreamResult streamProgram(const postproc::ParsedProgram& program, Transport& link, const planner::Machine& machine,
                            const postproc::ReadOptions& read, const StreamOptions& options) {
     if (!program.errors.empty()) throw InputError("send: the program has errors: " + program.errors.front().describe());
+    validate(options);
+    checkSpindleOnWhileCutting(program);
     if (program.program.language == Language::Gcode) return detail::streamGrbl(program, link, machine, read, options);
     RolandStreamer s(program, link, machine, read, options);
     return s.run();

@@ -184,6 +184,12 @@ bool TermiosTransport::clearToSend() {
     return true;
 }
 
+std::size_t TermiosTransport::queuedBytes() {
+    int n = 0;
+    if (fd_ < 0 || ::ioctl(fd_, TIOCOUTQ, &n) != 0 || n < 0) return 0;
+    return static_cast<std::size_t>(n);
+}
+
 std::size_t TermiosTransport::write(std::string_view bytes, Millis timeout) {
     if (fd_ < 0) throw LinkError(name_ + ": the link is closed");
     const auto deadline = SteadyClock::now() + timeout;

@@ -74,6 +74,8 @@ void validate(const Machine& m, const std::string& what) {
     if (m.frame_bits <= 0) throw InputError(what + ": frame_bits must be > 0, got " + std::to_string(m.frame_bits));
     if (m.rml_steps_per_mm <= 0)
         throw InputError(what + ": rml_steps_per_mm must be > 0, got " + std::to_string(m.rml_steps_per_mm));
+    if (m.rml_buffer_bytes <= 0 || m.rml_buffer_bytes > (1l << 30))
+        throw InputError(what + ": rml_buffer_bytes must be in 1..2^30, got " + std::to_string(m.rml_buffer_bytes));
     if (m.rml_min >= m.rml_max)
         throw InputError(what + ": rml_min must be below rml_max, got " + std::to_string(m.rml_min) + " and " +
                          std::to_string(m.rml_max));

@@ -54,6 +54,7 @@ planner::Machine readMachine(const std::filesystem::path& path) {
     r.read("rml_steps_per_mm", m.rml_steps_per_mm);
     r.read("rml_min", m.rml_min);
     r.read("rml_max", m.rml_max);
+    r.read("rml_buffer_bytes", m.rml_buffer_bytes);
     r.read("spindle_min_rpm", m.spindle_min_rpm);
     r.read("spindle_max_rpm", m.spindle_max_rpm);
     r.read("rml_rc_min", m.rml_rc_min);

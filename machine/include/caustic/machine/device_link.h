@@ -23,12 +23,13 @@ namespace caustic::machine {
 class SimulatedLink : public Transport {
   public:
     // `bytes_per_s`: the link's speed on the device's clock (960 for 9600 8N1);
-    // 0 for an instant link.
-    SimulatedLink(Device& device, double bytes_per_s);
+    // 0 for an instant link. `flow_control` false: a cable without handshake
+    // lines, bytes go out whatever the device's flowReady() says.
+    SimulatedLink(Device& device, double bytes_per_s, bool flow_control = true);
 
     std::size_t write(std::string_view bytes, Millis timeout) override;
     std::size_t read(char* buffer, std::size_t size, Millis timeout) override;
-    bool clearToSend() override { return !closed_ && device_.flowReady(); }
+    bool clearToSend() override { return !closed_ && (!flow_control_ || device_.flowReady()); }
     double nowS() const override { return device_.nowS(); }
     void sleep(Millis timeout) override;
     void close() override { closed_ = true; }
@@ -37,6 +38,7 @@ class SimulatedLink : public Transport {
   private:
     Device& device_;
     double byte_s_;
+    bool flow_control_;
     std::string pending_;
     bool closed_ = false;
     int escape_left_ = 0;  // bytes of an escape sequence still to send past the handshake

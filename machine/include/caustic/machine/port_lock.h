@@ -1,7 +1,10 @@
 #pragma once
 // One sender per mill. A lock file per port, held with flock(2) for as long as
 // the sender runs and released by the kernel if it dies; it holds the holder's
-// pid and command line, so that a second sender is told who has the port.
+// pid and command line, so that a second sender is told who has the port. It is
+// removed when the sender ends. The directory is world-writable: the file is
+// created O_EXCL and never followed through a symlink; an existing one that is
+// not a regular file of this user with a single link is refused.
 
 #include <filesystem>
 #include <optional>
@@ -20,7 +23,7 @@ class PortLock {
   public:
     // Takes the port's lock, recording `holder` (the command line, say) and
     // the pid. Throws InputError naming the holder when another process has
-    // it, or the lock file when it cannot be created.
+    // it, or the lock file when it cannot be created or is not one we made.
     PortLock(const std::string& port, const std::string& holder);
     ~PortLock();
     PortLock(const PortLock&) = delete;

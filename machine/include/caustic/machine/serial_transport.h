@@ -40,6 +40,7 @@ class SerialTransport : public Transport {
     std::size_t write(std::string_view bytes, Millis timeout) override;
     std::size_t read(char* buffer, std::size_t size, Millis timeout) override;
     bool clearToSend() override;
+    std::size_t queuedBytes() override;
     double nowS() const override;
     void sleep(Millis timeout) override;
     void close() override;

@@ -35,6 +35,26 @@
 // Abort (G-code): '!' (feed hold), 0x18 (soft reset: buffer and planner go),
 // "$X", "G21 G90", "G0 Z safe", "M5".
 //
+// A mill that answers no status queries (RML-1; the simplest senders in use
+// stream on the handshake alone, and which escapes the EGX-600 answers is
+// unverified): when the handshake's first ESC.O goes unanswered for
+// reply_timeout_s, the streamer says so once ("the mill does not answer status
+// queries: progress is what was sent, not what ran") and streams on flow
+// control alone (refused without flow control: nothing would pace it). Progress
+// and the journal (`sent k`) are then what went out on the wire; the ESC.O probe
+// is repeated now and then between commands, and once answers come they are used
+// again. A stall is a handshake held off longer than the time model allows for
+// what the mill may hold (rml_buffer_bytes, from the machine file). At the end
+// the streamer waits the time model's estimate of that tail. See resumePoint for
+// where such a job resumes.
+//
+// Without flow control (StreamOptions::flow_control false) a mill that answers
+// is paced on the free space ESC.B reports: no more than that goes out before the
+// next answer.
+//
+// Before a byte is sent the program is checked: a cutting move (a feed below the
+// work frame's z = 0, the stock's top face) with the spindle off is refused.
+//
 // Abort (StreamControl::abort, e.g. Ctrl-C): ESC.K (the device finishes its
 // current command and discards its buffer), then "!PZ s,s;PU;" (the tool
 // raised where it is) and "!MC0;" (spindle off). A device error (ESC.E non-zero),
@@ -88,6 +108,7 @@ struct StreamOptions {
     double spinup_s = 2.0;           // dwell after the spindle starts on resume (s)
     double plunge_feed_mm_s = 1.0;   // the re-entry's way down (mm/s)
     std::size_t resume_from = 0;     // first command to send; > 0: a resume (the re-entry goes first)
+    bool flow_control = true;        // the link holds bytes back for the device (RTS/CTS, DTR/DSR, XON/XOFF)
     GrblMode grbl_mode = GrblMode::char_count;  // G-code programs only
     std::size_t grbl_rx_bytes = 128;  // the grbl device's receive buffer (bytes), for char_count
     Journal* journal = nullptr;
@@ -101,6 +122,30 @@ struct StreamResult {
     std::size_t bytes_sent = 0;
     std::vector<std::string> reentry;  // the re-entry commands sent before resume_from
 };
+
+// Throws InputError naming the flag for a poll interval, reply or stall timeout
+// that is not a positive finite number of seconds.
+void validate(const StreamOptions& options);
+
+// Where to resume `program` from its journal. Confirmed (`done`) commands and a
+// resumed session's start are certain. A session that could not confirm (`sent`)
+// is backed off: the mill may still have held up to `buffer_bytes` of what went
+// out (a power cut loses them) and may have been running the command before
+// those, so the resume starts before both. If a command that may run again is
+// not repeatable (postproc marks them), the job starts over from command 0.
+struct ResumePoint {
+    std::size_t from = 0;             // first command to send
+    bool unconfirmed = false;         // backed off from `sent`
+    bool start_over = false;          // a non-repeatable command was in the range that may repeat
+    std::size_t repeat_commands = 0;  // at most this many commands run twice: [from, sent)
+    std::size_t repeat_bytes = 0;     // their bytes
+};
+ResumePoint resumePoint(const postproc::ParsedProgram& program, const JournalState& journal, std::size_t buffer_bytes);
+
+// Throws InputError naming the command and its line for a cutting move (a feed
+// move reaching below z = 0, the stock's top face in the work frame) with the
+// spindle off: a program must never push a still cutter into the stock.
+void checkSpindleOnWhileCutting(const postproc::ParsedProgram& program);
 
 // The re-entry commands for resuming `program` at command k (see above).
 std::vector<std::string> reentryCommands(const postproc::ParsedProgram& program, std::size_t k,

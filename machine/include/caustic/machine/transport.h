@@ -73,6 +73,9 @@ class Transport {
     // Whether the device lets us send now: CTS or DSR raised, or no XOFF
     // outstanding; always true without flow control.
     virtual bool clearToSend() = 0;
+    // Bytes written but still queued by the operating system, not yet on the
+    // wire (TIOCOUTQ); 0 where it cannot tell (a pty, the simulator).
+    virtual std::size_t queuedBytes() { return 0; }
     // The link's clock in seconds: the steady clock for real links, the
     // device's simulated time for a simulated one. Timeouts and ETAs use it.
     virtual double nowS() const = 0;

@@ -45,6 +45,11 @@ struct Machine {
     int rml_steps_per_mm = 100; // RML-1 coordinate units per mm (0.01 mm steps on the EGX)
     int rml_min = -32768;       // smallest RML-1 integer parameter (RML-1 guideline)
     int rml_max = 32767;        // largest RML-1 integer parameter
+    // The mill's receive buffer (bytes). UNVERIFIED for the EGX-600. A mill that
+    // answers ESC.B tells its own; for one that answers no status queries this
+    // bounds what may have been sent and not run, so `send --resume` backs off
+    // this far: too large repeats more (safe), too small may skip commands.
+    long rml_buffer_bytes = 2048;
 
     // The spindle.
     double spindle_min_rpm = 8000.0;   // slowest spindle speed (rev/min)
