@@ -183,7 +183,7 @@ void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& c, bool& selected) {
     sub->add_option("--error-code", c.error_code, "Fault: with this code (ESC.E; grbl error:N)");
     sub->add_option("--garbage-after", c.garbage_after, "Fault: answer garbage after this many commands");
     sub->add_option("--hangup-after", c.hangup_after, "Fault: close the pty after this many commands, then open a new one");
-    sub->add_flag("--mute", c.mute, "rml: answer no status queries, only the handshake (a flow-control-only mill)");
+    sub->add_flag("--mute", c.mute, "rml: answer no status queries (ESC.O, ESC.E, ESC.B), only the handshake (a flow-control-only mill)");
     sub->add_flag("--power-cut", c.power_cut, "Fault: with --hangup-after, the device also loses power (its buffer and modal state)");
     sub->add_option("--idle-exit-s", c.idle_exit_s, "Exit after this long with nothing to do (s)");
     sub->callback([&selected] { selected = true; });

@@ -31,7 +31,7 @@ void RolandDevice::updateFlow() {
 }
 
 void RolandDevice::escape(char letter) {
-    if (stalled_ || !options_.answers_queries) return;
+    if (stalled_ || (!options_.answers_queries && letter != 'K')) return;
     if (options_.faults.garbage_after_commands >= 0 && commands_ >= options_.faults.garbage_after_commands &&
         (letter == 'E' || letter == 'B' || letter == 'O')) {
         output_ += "#Q!\r";

@@ -32,3 +32,7 @@ endfunction()
 
 caustic_fuzzer(rml1_parser fuzz_program_parsers)
 caustic_fuzzer(gcode_parser fuzz_program_parsers)
+
+# The job journal's parser (machine/journal.h), what `send --resume` reads.
+add_library(fuzz_journal_parser STATIC ${ROOT}/machine/src/journal.cpp)
+caustic_fuzzer(journal fuzz_journal_parser)

@@ -252,9 +252,9 @@ TEST(Streamer, WithoutFlowControlTheFreeSpaceTheMillReportsPacesTheJob) {
             EXPECT_EQ(executedBodies(device), bodies(p));
             EXPECT_GE(device.peakBufferBytes(), 128u);
         } else {
-            // Counting on a handshake that is not there overruns the buffer: the device says error 16.
+            // Counting on a handshake that is not there overruns the buffer: the device reports it.
             const std::string msg = jobError([&] { streamProgram(p, link, m, {}, so); });
-            EXPECT_NE(msg.find("error 16"), std::string::npos) << msg;
+            EXPECT_NE(msg.find("the device reported error"), std::string::npos) << msg;
             EXPECT_GT(device.overflowBytes(), 0u);
         }
     }

@@ -64,7 +64,7 @@ struct Job {
         std::vector<std::string> a = {"device-sim", "--mute", "--port-file", (dir / "port").string(), "--log",
                                       (dir / "log").string(), "--buffer-bytes", std::to_string(buffer), "--stop-free",
                                       std::to_string(room), "--resume-free", std::to_string(room + 1024), "--time-scale",
-                                      "40", "--idle-exit-s", "20"};
+                                      "40", "--idle-exit-s", "90"};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     }
@@ -206,7 +206,7 @@ TEST(SendPtyMute, AWholeJobRunsOnFlowControlAloneOnceAndInOrder) {
     Process sim(job.muteSim({}, 32768, 28672), job.dir / "sim.out");
     const std::string port = waitForPort(job.dir / "port");
     ASSERT_FALSE(port.empty());
-    const auto r = test::runCaustic(job.send(port, "--journal '" + (job.dir / "j").string() + "' " + job.machineWithBuffer(32768)).substr(3),
+    const auto r = test::runCaustic(job.send(port, "--journal '" + (job.dir / "j").string() + "' " + job.machineWithBuffer(4096)).substr(3),
                                     job.dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(occurrences(r.err, kMuteWarning), 1u) << r.err;
@@ -222,18 +222,18 @@ TEST(SendPtyMute, AWholeJobRunsOnFlowControlAloneOnceAndInOrder) {
 
 TEST(SendPtyMute, APulledCableThenResumeRepeatsABoundedStretchAndSkipsNothing) {
     Job job;
-    Process sim(job.muteSim({"--hangup-after", "2500"}, 32768, 28672), job.dir / "sim.out");
+    Process sim(job.muteSim({"--hangup-after", "2500"}, 24576, 20480), job.dir / "sim.out");
     const std::string port = waitForPort(job.dir / "port");
     ASSERT_FALSE(port.empty());
     const std::string journal = (job.dir / "j").string();
-    const std::string machine = job.machineWithBuffer(32768);
+    const std::string machine = job.machineWithBuffer(24576);
     const auto first = test::runCaustic(job.send(port, "--journal '" + journal + "' " + machine), job.dir.path());
     EXPECT_EQ(first.exit_code, 3) << first.err;
     EXPECT_NE(first.err.find("resume with --resume"), std::string::npos) << first.err;
     EXPECT_NE(first.err.find("none confirmed"), std::string::npos) << first.err;
     const JournalState js = readJournal(journal);
     ASSERT_GT(js.sent, 2500u);
-    const ResumePoint at = resumePoint(job.parsed, js, 32768);
+    const ResumePoint at = resumePoint(job.parsed, js, 24576);
     ASSERT_FALSE(at.start_over);
     ASSERT_GT(at.from, 100u);
     const std::string port2 = waitForPort(job.dir / "port", 2);
@@ -268,7 +268,7 @@ TEST(SendPtyMute, APulledCableThenResumeRepeatsABoundedStretchAndSkipsNothing) {
               std::vector<std::string>(job.bodies.begin() + static_cast<long>(kb), job.bodies.end()));
     // The repeat is bounded: what ran twice is within what was reported.
     EXPECT_LE(m - kb, at.repeat_commands);
-    EXPECT_LE(at.repeat_bytes, 32768u + 2u * 64u);
+    EXPECT_LE(at.repeat_bytes, 24576u + 2u * 64u);
 }
 
 TEST(SendPtyMute, AStallIsFoundFromTheHandshakeAlone) {

@@ -16,8 +16,11 @@
 //    ESC.O are documented for the EGX-300 and unverified on the EGX-600);
 //    each answer is a decimal number and CR;
 //  - `answers_queries = false` models a mill that only does flow control (the
-//    fab modules' senders need no more): escapes are swallowed, none is
-//    answered or acted on (not even ESC.K);
+//    fab modules' senders need no more): ESC.E, ESC.B and ESC.O are swallowed
+//    unanswered; ESC.K (an instruction, not a query) still aborts. If a real one
+//    ignored ESC.K too, a command torn by a pulled cable would meet the re-entry's
+//    "PA;" and fail (a letter after its numbers) rather than run wrong: the mill
+//    stops, which the sender finds as a stall;
 //  - on a command error it halts (executes nothing more) until ESC.K, so that
 //    the sender can tell which command failed.
 
@@ -33,7 +36,7 @@ struct RolandDeviceOptions {
     std::size_t buffer_bytes = 2048;      // receive buffer (bytes); the EGX-600's is unverified
     std::size_t stop_free_bytes = 64;     // drop the handshake below this much room (bytes)
     std::size_t resume_free_bytes = 256;  // raise it again at this much room (bytes)
-    bool answers_queries = true;          // false: escapes are swallowed unanswered (a flow-control-only mill)
+    bool answers_queries = true;          // false: queries are swallowed unanswered (a flow-control-only mill)
     DeviceFaults faults;
 };
 
