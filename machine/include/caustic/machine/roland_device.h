@@ -36,8 +36,8 @@ struct RolandDeviceOptions {
     std::size_t buffer_bytes = 2048;      // receive buffer (bytes); the EGX-600's is unverified
     std::size_t stop_free_bytes = 64;     // drop the handshake below this much room (bytes)
     std::size_t resume_free_bytes = 256;  // raise it again at this much room (bytes)
-    bool answers_queries = true;          // false: queries are swallowed unanswered (a flow-control-only mill)
     DeviceFaults faults;
+    bool answers_queries = true;          // false: queries are swallowed unanswered (a flow-control-only mill)
 };
 
 class RolandDevice : public Device {
