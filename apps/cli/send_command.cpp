@@ -207,7 +207,7 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     machine::validate(o);
     if (c.stock && !c.simulate) throw InputError("send: --stock is for --simulate (the simulator's travel limits)");
     const planner::Machine m = loadMachine(c.machine);
-    const planner::Stock stock = c.stock ? readStock(*c.stock, m) : planner::Stock{};
+    const planner::Stock stock = c.stock ? pipeline::readStock(*c.stock, m) : planner::Stock{};
     postproc::ReadOptions read;
     read.machine = m;
     const postproc::ParsedProgram program = loadProgram(c.program, read);
