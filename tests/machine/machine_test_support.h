@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "caustic/machine/device.h"
+#include "caustic/machine/transport.h"
 #include "caustic/machine/streamer.h"
 #include "caustic/planner/toolpath.h"
 #include "postproc/postproc_test_support.h"
@@ -32,6 +33,28 @@ namespace caustic::machine::machine_test {
 
 using namespace std::chrono_literals;
 namespace test = caustic::test;
+
+// A link that fails (like a pulled cable) after `limit` bytes have gone out.
+class CuttableLink : public Transport {
+  public:
+    CuttableLink(Transport& inner, std::size_t limit) : inner_(inner), limit_(limit) {}
+    std::size_t write(std::string_view b, Millis t) override {
+        if (sent_ >= limit_) throw LinkError("test: the cable was pulled");
+        const std::size_t n = inner_.write(b.substr(0, std::min(b.size(), limit_ - sent_)), t);
+        sent_ += n;
+        return n;
+    }
+    std::size_t read(char* b, std::size_t n, Millis t) override { return inner_.read(b, n, t); }
+    bool clearToSend() override { return inner_.clearToSend(); }
+    double nowS() const override { return inner_.nowS(); }
+    void sleep(Millis t) override { inner_.sleep(t); }
+    void close() override {}
+    std::string name() const override { return "cuttable"; }
+
+  private:
+    Transport& inner_;
+    std::size_t limit_, sent_ = 0;
+};
 
 // A background `caustic` process, killed if still running when it goes out of scope.
 class Process {

@@ -42,28 +42,6 @@ RolandDeviceOptions muteOptions() {
     return o;
 }
 
-// A link that fails (a pulled cable) once `limit` bytes have gone out.
-class CutAfter : public Transport {
-  public:
-    CutAfter(Transport& inner, std::size_t limit) : inner_(inner), limit_(limit) {}
-    std::size_t write(std::string_view b, Millis t) override {
-        if (sent_ >= limit_) throw LinkError("test: the cable was pulled");
-        const std::size_t n = inner_.write(b.substr(0, std::min(b.size(), limit_ - sent_)), t);
-        sent_ += n;
-        return n;
-    }
-    std::size_t read(char* b, std::size_t n, Millis t) override { return inner_.read(b, n, t); }
-    bool clearToSend() override { return inner_.clearToSend(); }
-    double nowS() const override { return inner_.nowS(); }
-    void sleep(Millis t) override { inner_.sleep(t); }
-    void close() override {}
-    std::string name() const override { return "cut"; }
-
-  private:
-    Transport& inner_;
-    std::size_t limit_, sent_ = 0;
-};
-
 TEST(Mute, AWholeJobRunsOnFlowControlAloneOnceAndInOrder) {
     const postproc::ParsedProgram p = parsedJob();
     planner::Machine m;
@@ -105,7 +83,7 @@ void expectResumeSkipsNothing(bool power_cut) {
     const auto jpath = dir / "j";
     {
         Journal journal(jpath, programHash(p.program.text), p.program.commands.size(), "job.rml");
-        CutAfter cut(link, p.program.text.size() / 2);
+        CuttableLink cut(link, p.program.text.size() / 2);
         StreamOptions so;
         so.journal = &journal;
         so.reply_timeout_s = 2.0;

@@ -33,28 +33,6 @@ postproc::ParsedProgram parsed(const planner::Toolpath& path) {
     return r;
 }
 
-// A link that fails (like a pulled cable) after `limit` bytes have gone out.
-class CuttableLink : public Transport {
-  public:
-    CuttableLink(Transport& inner, std::size_t limit) : inner_(inner), limit_(limit) {}
-    std::size_t write(std::string_view b, Millis t) override {
-        if (sent_ >= limit_) throw LinkError("test: the cable was pulled");
-        const std::size_t n = inner_.write(b.substr(0, std::min(b.size(), limit_ - sent_)), t);
-        sent_ += n;
-        return n;
-    }
-    std::size_t read(char* b, std::size_t n, Millis t) override { return inner_.read(b, n, t); }
-    bool clearToSend() override { return inner_.clearToSend(); }
-    double nowS() const override { return inner_.nowS(); }
-    void sleep(Millis t) override { inner_.sleep(t); }
-    void close() override {}
-    std::string name() const override { return "cuttable"; }
-
-  private:
-    Transport& inner_;
-    std::size_t limit_, sent_ = 0;
-};
-
 TEST(Streamer, EveryCommandRunsOnceInOrderAndTheBufferNeverOverflows) {
     const postproc::ParsedProgram p = parsed(smallJob());
     ASSERT_GT(p.program.text.size(), 4000u);
