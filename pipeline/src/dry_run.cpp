@@ -80,7 +80,7 @@ nlohmann::json dryRunJson(const DryRunOutcome& d) {
     j["stock"] = {{"name", d.stock.name}, {"size_mm", {d.stock.size_x_mm, d.stock.size_y_mm}}, {"top_z_mm", 0.0}};
     j["tool"] = d.tool;
     j["commands"] = d.commands;
-    j["language"] = d.language == postproc::Language::Gcode ? "gcode" : "rml";
+    j["language"] = planner::toString(d.language);
     j["moves"] = d.moves.size();
     j["simulated_time_s"] = d.simulated_time_s;
     j["machine_time_s"] = d.machine_time_s;

@@ -70,7 +70,7 @@ nlohmann::json estimateJson(const std::filesystem::path& program, postproc::Lang
     const double cap = e.link_capacity_bytes_s;
     nlohmann::json j;
     j["program"] = program.string();
-    j["language"] = lang == postproc::Language::Rml1 ? "rml" : "gcode";
+    j["language"] = planner::toString(lang);
     j["bytes"] = e.bytes;
     j["commands"] = parsed.program.commands.size();
     j["link_capacity_bytes_s"] = cap;

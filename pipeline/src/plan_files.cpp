@@ -42,7 +42,7 @@ nlohmann::json passJson(const planner::ToolpathPass& pass, const planner::PassEs
     j["plunge_feed_mm_s"] = pass.plunge_feed_mm_s;
     j["rapid_mm_s"] = pass.rapid_mm_s;
     j["spindle_rpm"] = pass.spindle_rpm;
-    if (m.language == "rml") j["rml_spindle_code"] = planner::rmlSpindleCode(m, pass.spindle_rpm);
+    if (m.language == planner::Language::Rml1) j["rml_spindle_code"] = planner::rmlSpindleCode(m, pass.spindle_rpm);
     j["safe_z_mm"] = pass.safe_z_mm;
     j["layers"] = pass.layer_z_mm;
     j["moves"] = e.moves;

@@ -9,7 +9,17 @@
 
 namespace caustic::planner {
 
-double programStepMm(const Machine& m, bool rml) { return rml ? 1.0 / static_cast<double>(m.rml_steps_per_mm) : m.resolution_mm; }
+std::string_view toString(Language l) { return l == Language::Rml1 ? "rml" : "gcode"; }
+
+Language parseLanguage(std::string_view name, const std::string& what) {
+    if (name == "rml") return Language::Rml1;
+    if (name == "gcode") return Language::Gcode;
+    throw InputError(what + " must be \"rml\" or \"gcode\", got \"" + std::string(name) + "\"");
+}
+
+double programStepMm(const Machine& m, Language language) {
+    return language == Language::Rml1 ? 1.0 / static_cast<double>(m.rml_steps_per_mm) : m.resolution_mm;
+}
 
 namespace {
 // The smallest common multiple of two steps (mm), in whole picometres; `unit` when none up to 0.1 mm.
@@ -25,8 +35,8 @@ double commonStep(double unit, double mechanical) {
 }
 }  // namespace
 
-Lattice machineLattice(const Machine& m, bool rml) {
-    const double unit = programStepMm(m, rml);
+Lattice machineLattice(const Machine& m, Language language) {
+    const double unit = programStepMm(m, language);
     return {commonStep(unit, m.mechanical_step_xy_mm), commonStep(unit, m.mechanical_step_z_mm)};
 }
 
@@ -53,8 +63,6 @@ void positive(const std::string& what, const char* key, double v) {
 }  // namespace
 
 void validate(const Machine& m, const std::string& what) {
-    if (m.language != "rml" && m.language != "gcode")
-        throw InputError(what + ": language must be \"rml\" or \"gcode\", got \"" + m.language + "\"");
     positive(what, "envelope_x_mm", m.envelope_x_mm);
     positive(what, "envelope_y_mm", m.envelope_y_mm);
     positive(what, "envelope_z_mm", m.envelope_z_mm);

@@ -18,7 +18,7 @@ std::filesystem::path metadataPath(const std::filesystem::path& program) {
 void writeProgramFiles(const std::filesystem::path& path, const Program& program) {
     nlohmann::json j;
     j["format"] = "caustic-program 1";
-    j["language"] = program.language == Language::Rml1 ? "rml" : "gcode";
+    j["language"] = planner::toString(program.language);
     j["machine"] = program.machine;
     j["tool"] = program.tool;
     j["bytes"] = program.text.size();

@@ -70,7 +70,7 @@ class Writer {
   public:
     Writer(Language language, const Toolpath& path, const PostOptions& options)
         : lang_(language), path_(path), o_(options), m_(o_.machine),
-          step_(machineStepMm(options.machine, language == Language::Rml1)) {
+          step_(machineStepMm(options.machine, language)) {
         planner::validate(m_, "machine '" + m_.name + "'");
         validate();
         // The G-code grid: step_mm = grid_units * 10^-decimals exactly.

@@ -449,7 +449,7 @@ TEST(DryRun, AGcodeLensEqualsThePlannersRemovalWithinOneMachineStep) {
         }
     lens.base_thickness_mm = 2.0;
     planner::Machine machine;
-    machine.language = "gcode";
+    machine.language = planner::Language::Gcode;
     const planner::Tool tool;
     const planner::Stock stock;
     planner::PlanOptions po;

@@ -78,13 +78,13 @@ TEST(MachineConfig, EveryShippedMachineLoadsWithItsLattice) {
         EXPECT_NO_THROW(pipeline::readMachine(e.path())) << e.path();
     // The EGX-600: RML-1 and G-code at 0.01 mm over a 0.0025 mm drive step.
     const planner::Machine egx = pipeline::readMachine(kConfigs / "machines/egx-600.toml");
-    EXPECT_DOUBLE_EQ(planner::machineLattice(egx, true).xy_mm, 0.01);
-    EXPECT_DOUBLE_EQ(planner::machineLattice(egx, false).z_mm, 0.01);
+    EXPECT_DOUBLE_EQ(planner::machineLattice(egx, planner::Language::Rml1).xy_mm, 0.01);
+    EXPECT_DOUBLE_EQ(planner::machineLattice(egx, planner::Language::Gcode).z_mm, 0.01);
     // The grbl mill: G-code at 0.001 mm, but it stands only on its 0.004 mm steps.
     const planner::Machine grbl = pipeline::readMachine(kConfigs / "machines/grbl-250.toml");
     EXPECT_EQ(grbl.language, "gcode");
-    EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, false).xy_mm, 0.004);
-    EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, false).z_mm, 0.004);
+    EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, planner::Language::Gcode).xy_mm, 0.004);
+    EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, planner::Language::Gcode).z_mm, 0.004);
 }
 
 TEST(MachineConfig, EveryShippedToolAndStockLoads) {
@@ -141,4 +141,17 @@ TEST(MachineConfig, BadValuesAreRejected) {
     EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "missing.toml"); }).find("missing.toml"), std::string::npos);
     writeBytes(dir / "bad.toml", "[machine\n");
     EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "bad.toml"); }).find("bad.toml:"), std::string::npos);
+}
+
+TEST(MachineConfig, LanguageIsTyped) {
+    TempDir dir;
+    writeBytes(dir / "g.toml", "[machine]\nlanguage = \"gcode\"\n");
+    EXPECT_EQ(pipeline::readMachine(dir / "g.toml").language, planner::Language::Gcode);
+    writeBytes(dir / "r.toml", "[machine]\nlanguage = \"rml\"\n");
+    EXPECT_EQ(pipeline::readMachine(dir / "r.toml").language, planner::Language::Rml1);
+    writeBytes(dir / "x.toml", "[machine]\nlanguage = \"hpgl\"\n");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::readMachine(dir / "x.toml"); }),
+              (dir / "x.toml").string() + ": machine.language must be \"rml\" or \"gcode\", got \"hpgl\"");
+    for (planner::Language l : {planner::Language::Rml1, planner::Language::Gcode})
+        EXPECT_EQ(planner::parseLanguage(planner::toString(l), "x"), l);
 }

@@ -35,7 +35,8 @@ planner::Machine readMachine(const std::filesystem::path& path) {
     planner::Machine m;
     TableReader r(t, file, "machine");
     r.read("name", m.name);
-    r.read("language", m.language);
+    std::string language(planner::toString(m.language));
+    if (r.read("language", language)) m.language = planner::parseLanguage(language, file + ": machine.language");
     r.read("envelope_x_mm", m.envelope_x_mm);
     r.read("envelope_y_mm", m.envelope_y_mm);
     r.read("envelope_z_mm", m.envelope_z_mm);

@@ -5,13 +5,26 @@
 // below equal configs/machines/egx-600.toml. What is unverified for the EGX-600
 // is marked so, here and in the file.
 
+#include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace caustic::planner {
 
+// The program language a machine speaks.
+enum class Language : std::uint8_t {
+    Rml1,   // Roland RML-1 (mode 2 and the common 3D commands), commands end in ';'
+    Gcode,  // grbl-dialect G-code, one block per line
+};
+
+// "rml" or "gcode", as machine files, sidecars and flags spell it.
+std::string_view toString(Language language);
+// The inverse; throws InputError naming `what` for anything else.
+Language parseLanguage(std::string_view name, const std::string& what);
+
 struct Machine {
     std::string name = "Roland EGX-600";
-    std::string language = "rml";  // the program language it speaks: "rml" (RML-1) or "gcode" (grbl dialect)
+    Language language = Language::Rml1;  // the program language it speaks (machine file: "rml" or "gcode")
 
     // The working envelope: the box the tool tip can reach, in the machine's own
     // (table) coordinates, with z = 0 the lowest tip position, on the table top.
@@ -69,9 +82,9 @@ struct Lattice {
     double xy_mm = 0.01;
     double z_mm = 0.01;
 };
-Lattice machineLattice(const Machine& machine, bool rml);
+Lattice machineLattice(const Machine& machine, Language language);
 // The program's unit of a language (mm): 1 / rml_steps_per_mm for RML-1, resolution_mm for G-code.
-double programStepMm(const Machine& machine, bool rml);
+double programStepMm(const Machine& machine, Language language);
 
 // Bytes per second the serial link carries: baud_rate / frame_bits (960 at 9600 8N1).
 double linkBytesPerSecond(const Machine& machine);
@@ -84,7 +97,7 @@ double rpmFromRmlSpindleCode(const Machine& machine, int code);
 
 // Throws InputError naming `what` for a machine that cannot be: an envelope,
 // resolution, speed, acceleration or baud rate <= 0, a junction deviation or mechanical step < 0,
-// an empty or inverted RML or spindle range, a language other than "rml" or "gcode".
+// an empty or inverted RML or spindle range.
 void validate(const Machine& machine, const std::string& what);
 
 }  // namespace caustic::planner

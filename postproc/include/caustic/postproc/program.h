@@ -9,12 +9,11 @@
 #include <string_view>
 #include <vector>
 
+#include "caustic/planner/machine.h"
+
 namespace caustic::postproc {
 
-enum class Language : std::uint8_t {
-    Rml1,   // Roland RML-1 (mode 2 and the common 3D commands), commands end in ';'
-    Gcode,  // grbl-dialect G-code, one block per line
-};
+using planner::Language;  // planner/machine.h: the machine's language is the program's
 
 // What a command does, as far as a sender needs to know.
 enum class CommandKind : std::uint8_t {
