@@ -15,6 +15,7 @@
 #include "caustic/core/util/error.h"
 #include "caustic/machine/grbl_device.h"
 #include "caustic/machine/motion_clock.h"
+#include "caustic/postproc/dialect.h"
 
 namespace caustic::machine {
 
@@ -28,16 +29,6 @@ std::string toString(GrblMode mode) { return mode == GrblMode::char_count ? "cha
 
 namespace detail {
 namespace {
-
-std::string num(double v) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.4f", v);
-    std::string s = b;
-    while (!s.empty() && s.back() == '0') s.pop_back();
-    if (!s.empty() && s.back() == '.') s.pop_back();
-    if (s == "-0") s = "0";
-    return s;
-}
 
 std::string trimmed(std::string_view s) {
     std::size_t a = 0, b = s.size();
@@ -54,44 +45,6 @@ std::string shown(const std::string& a) {
 
 }  // namespace
 
-std::vector<std::string> grblReentry(const postproc::ParsedProgram& p, std::size_t k, const planner::Machine& machine,
-                                     const postproc::ReadOptions& read, const StreamOptions& o) {
-    postproc::ProgramReader reader(postproc::Language::Gcode, read);
-    std::vector<postproc::CanonicalMove> scratch;
-    double highest_z = -1e300;
-    bool moved = false;
-    for (std::size_t c = 0; c < k; ++c) {
-        scratch.clear();
-        reader.execute(p.program.bytes(c), scratch);
-        for (const auto& m : scratch) highest_z = std::max({highest_z, m.from_mm.z_mm, m.to_mm.z_mm});
-        moved |= !scratch.empty();
-    }
-    if (k < p.program.commands.size() && !p.program.commands[k].repeatable)
-        throw InputError("resume: " + describeCommand(p, k) + " may not be repeated safely; resume elsewhere");
-    const postproc::MachineState& s = reader.state();
-    const double safe_mm = std::max(machine.safe_z_mm, moved ? highest_z : machine.safe_z_mm);
-    const double feed = s.feed_mm_s;
-    std::vector<std::string> r;
-    r.push_back("G21 G90 G94 G17");
-    r.push_back("G0 Z" + num(safe_mm));
-    if (moved) r.push_back("G0 X" + num(s.position_mm.x_mm) + " Y" + num(s.position_mm.y_mm));
-    if (s.spindle_on) {
-        r.push_back("S" + num(s.spindle_rpm) + " M3");
-        r.push_back("G4 P" + num(o.spinup_s));
-    }
-    const double plunge = std::min(o.plunge_feed_mm_s, feed > 0.0 ? feed : o.plunge_feed_mm_s);
-    if (moved) r.push_back("G1 Z" + num(s.position_mm.z_mm) + " F" + num(plunge * 60.0));
-    if (feed > 0.0 && !s.inches) r.push_back("F" + num(feed * 60.0));
-    if (s.rapid_mode) r.push_back("G0");
-    if (!s.absolute) r.push_back("G91");
-    if (s.inches) {
-        r.push_back("G20");
-        if (feed > 0.0) r.push_back("F" + num(feed * 60.0 / 25.4));
-    }
-    if (!s.spindle_on) r.push_back("M5");
-    return r;
-}
-
 namespace {
 
 class GrblStreamer : public StreamSession {
@@ -103,7 +56,7 @@ class GrblStreamer : public StreamSession {
   private:
     void prepare() override {
         const std::size_t n = p_.program.commands.size();
-        if (o_.resume_from > 0) result_.reentry = grblReentry(p_, o_.resume_from, m_, read_, o_);
+        if (o_.resume_from > 0) result_.reentry = reentryCommands(p_, o_.resume_from, m_, read_, o_);
         {
             postproc::ProgramReader check(postproc::Language::Gcode, read_);
             std::vector<postproc::CanonicalMove> moves;
@@ -342,8 +295,7 @@ class GrblStreamer : public StreamSession {
             if (!talk) return;
             const double d = now() + o_.reply_timeout_s;
             while (!reset_seen_ && now() < d) readSome(Millis(20));
-            const std::string raise = "G0 Z" + num(m_.safe_z_mm);
-            for (const std::string& line : {std::string("$X"), std::string("G21 G90"), raise, std::string("M5")}) {
+            for (const std::string& line : postproc::makeDialect(postproc::Language::Gcode, m_)->raiseAndStop(m_.safe_z_mm)) {
                 const std::size_t before = stop_answers_;
                 writeAll(line + "\n", 10.0, "'" + line + "'");
                 const double dl = now() + o_.reply_timeout_s;

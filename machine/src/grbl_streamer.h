@@ -5,9 +5,6 @@
 
 namespace caustic::machine::detail {
 
-std::vector<std::string> grblReentry(const postproc::ParsedProgram& program, std::size_t k, const planner::Machine& machine,
-                                     const postproc::ReadOptions& read, const StreamOptions& options);
-
 StreamResult streamGrbl(const postproc::ParsedProgram& program, Transport& link, const planner::Machine& machine,
                         const postproc::ReadOptions& read, const StreamOptions& options);
 

@@ -1,5 +1,5 @@
 #pragma once
-// What the two streamers (RML-1 in streamer.cpp, grbl in grbl_streamer.cpp)
+// What the two streamers (RML-1 in roland_streamer.cpp, grbl in grbl_streamer.cpp)
 // share about a job; internal. Each dialect says how to talk to its device
 // (prepare, handshake, loop); the session keeps the rest: the resume check, the
 // time model and the ETA, the journal's start and end, the progress report, and

@@ -10,6 +10,7 @@
 #include "caustic/core/io/image_io.h"
 #include "caustic/core/util/error.h"
 #include "caustic/planner/removal.h"
+#include "caustic/postproc/dialect.h"
 #include "caustic/planner/toolpath_io.h"
 
 namespace caustic::pipeline {
@@ -42,7 +43,7 @@ nlohmann::json passJson(const planner::ToolpathPass& pass, const planner::PassEs
     j["plunge_feed_mm_s"] = pass.plunge_feed_mm_s;
     j["rapid_mm_s"] = pass.rapid_mm_s;
     j["spindle_rpm"] = pass.spindle_rpm;
-    if (m.language == planner::Language::Rml1) j["rml_spindle_code"] = planner::rmlSpindleCode(m, pass.spindle_rpm);
+    if (m.language == planner::Language::Rml1) j["rml_spindle_code"] = postproc::rmlSpindleCode(m, pass.spindle_rpm);
     j["safe_z_mm"] = pass.safe_z_mm;
     j["layers"] = pass.layer_z_mm;
     j["moves"] = e.moves;

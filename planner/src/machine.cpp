@@ -42,20 +42,6 @@ Lattice machineLattice(const Machine& m, Language language) {
 
 double linkBytesPerSecond(const Machine& m) { return static_cast<double>(m.baud_rate) / m.frame_bits; }
 
-int rmlSpindleCode(const Machine& m, double rpm) {
-    if (m.spindle_max_rpm <= m.spindle_min_rpm || m.rml_rc_max <= m.rml_rc_min) return m.rml_rc_min;
-    const double t = (rpm - m.spindle_min_rpm) / (m.spindle_max_rpm - m.spindle_min_rpm);
-    const long code = std::lround(m.rml_rc_min + t * (m.rml_rc_max - m.rml_rc_min));
-    return static_cast<int>(std::clamp<long>(code, m.rml_rc_min, m.rml_rc_max));
-}
-
-double rpmFromRmlSpindleCode(const Machine& m, int code) {
-    if (m.rml_rc_max <= m.rml_rc_min) return m.spindle_min_rpm;
-    const double t = static_cast<double>(std::clamp(code, m.rml_rc_min, m.rml_rc_max) - m.rml_rc_min) /
-                     (m.rml_rc_max - m.rml_rc_min);
-    return m.spindle_min_rpm + t * (m.spindle_max_rpm - m.spindle_min_rpm);
-}
-
 namespace {
 void positive(const std::string& what, const char* key, double v) {
     if (!(v > 0.0) || !std::isfinite(v)) throw InputError(what + ": " + key + " must be > 0, got " + std::to_string(v));

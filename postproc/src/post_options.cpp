@@ -11,8 +11,4 @@ planner::Box3 envelopeInWorkFrame(const planner::Machine& m, const planner::Stoc
     return box;
 }
 
-double machineStepMm(const planner::Machine& m, planner::Language language) {
-    return planner::programStepMm(m, language);
-}
-
 }  // namespace caustic::postproc

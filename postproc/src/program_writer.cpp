@@ -3,14 +3,16 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "caustic/core/util/error.h"
+#include "caustic/postproc/dialect.h"
 #include "caustic/postproc/gcode_writer.h"
 #include "caustic/postproc/machine_units.h"
 #include "caustic/postproc/rml1_writer.h"
+#include "number_text.h"
 
 namespace caustic::postproc {
 namespace {
@@ -20,45 +22,7 @@ using planner::Point3;
 using planner::Toolpath;
 using planner::ToolpathPass;
 
-std::string fmt(double v, int decimals = 3) {
-    char buf[64];
-    auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
-    std::string s(buf, r.ptr);
-    if (s.find('.') != std::string::npos) {
-        while (s.back() == '0') s.pop_back();
-        if (s.back() == '.') s.pop_back();
-    }
-    return s;
-}
-
-void appendInt(std::string& out, std::int64_t v) {
-    char buf[24];
-    auto r = std::to_chars(buf, buf + sizeof buf, v);
-    out.append(buf, r.ptr);
-}
-
-// steps * 10^-decimals mm as the shortest exact decimal.
-void appendFixed(std::string& out, std::int64_t units, int decimals) {
-    if (decimals == 0) return appendInt(out, units);
-    if (units < 0) {
-        out += '-';
-        units = -units;
-    }
-    std::int64_t scale = 1;
-    for (int k = 0; k < decimals; ++k) scale *= 10;
-    appendInt(out, units / scale);
-    std::int64_t frac = units % scale;
-    if (frac == 0) return;
-    char digits[24];
-    int n = decimals;
-    for (int k = decimals - 1; k >= 0; --k) {
-        digits[k] = static_cast<char>('0' + frac % 10);
-        frac /= 10;
-    }
-    while (n > 0 && digits[n - 1] == '0') --n;
-    out += '.';
-    out.append(digits, static_cast<std::size_t>(n));
-}
+std::string fmt(double v, int decimals = 3) { return detail::shortFixed(v, decimals); }
 
 struct Move {
     MoveKind kind;
@@ -69,20 +33,11 @@ struct Move {
 class Writer {
   public:
     Writer(Language language, const Toolpath& path, const PostOptions& options)
-        : lang_(language), path_(path), o_(options), m_(o_.machine),
-          step_(machineStepMm(options.machine, language)) {
+        : path_(path), o_(options), m_(o_.machine), step_(planner::programStepMm(options.machine, language)) {
         planner::validate(m_, "machine '" + m_.name + "'");
         validate();
-        // The G-code grid: step_mm = grid_units * 10^-decimals exactly.
-        for (decimals_ = 0; decimals_ <= 6; ++decimals_) {
-            const double u = step_ * std::pow(10.0, decimals_);
-            if (std::abs(u - std::round(u)) < 1e-9 * std::max(1.0, u)) {
-                grid_units_ = static_cast<std::int64_t>(std::llround(u));
-                break;
-            }
-        }
-        if (decimals_ > 6)
-            throw InputError("machine resolution " + fmt(step_, 9) + " mm is not a whole number of micrometres/10");
+        dialect_ = makeDialect(language, m_);
+        d_ = dialect_.get();
         std::size_t total = 0;
         for (const ToolpathPass& p : path.passes) total += p.moves.size();
         prog_.commands.reserve(total + 64);
@@ -155,10 +110,9 @@ class Writer {
             if (v[a] < lo[a] - eps || v[a] > hi[a] + eps)
                 throw InputError(where() + ": " + axis[a] + " = " + fmt(v[a], 4) + " mm is outside the machine's envelope [" +
                                  fmt(lo[a], 4) + ", " + fmt(hi[a], 4) + "] mm");
-            if (lang_ == Language::Rml1 && (s[a] < static_cast<std::int64_t>(m_.rml_min) || s[a] > static_cast<std::int64_t>(m_.rml_max)))
+            if (outsideRange(s[a]))
                 throw InputError(where() + ": " + axis[a] + " = " + fmt(v[a], 4) + " mm is " + std::to_string(s[a]) +
-                                 " steps, outside the RML-1 parameter range [" + std::to_string(static_cast<std::int64_t>(m_.rml_min)) + ", " +
-                                 std::to_string(static_cast<std::int64_t>(m_.rml_max)) + "]");
+                                 " steps, outside the " + rangeText());
         }
     }
 
@@ -171,29 +125,28 @@ class Writer {
         c.pass = pass_;
         c.repeatable = repeatable;
         prog_.text.append(body);
-        if (lang_ == Language::Rml1) {
-            prog_.text += ';';
-            if (o_.newline_after_command) {
-                prog_.text += '\n';
-                ++line_;
-            }
-        } else {
-            prog_.text += '\n';
-            ++line_;
-        }
+        if (d_->terminate(prog_.text, o_.newline_after_command)) ++line_;
         c.length = static_cast<std::uint32_t>(prog_.text.size() - c.offset);
         prog_.commands.push_back(c);
     }
 
+    void emit(const std::vector<DialectCommand>& commands) {
+        for (const DialectCommand& c : commands) emit(c.kind, c.body, c.repeatable);
+    }
+
     void comment(const std::string& text) {
-        if (lang_ != Language::Gcode || !o_.comments) return;
-        std::string s = "(";
-        for (char ch : text) {
-            const auto c = static_cast<unsigned char>(ch);
-            s += (ch == '(' || ch == ')' || c < 0x20 || c >= 0x7f) ? '_' : ch;
-        }
-        s += ')';
-        emit(CommandKind::Comment, s);
+        if (!o_.comments) return;
+        if (const auto c = d_->comment(text)) emit(CommandKind::Comment, *c);
+    }
+
+    bool outsideRange(std::int64_t steps) const {
+        const auto r = d_->stepRange();
+        return r && (steps < r->first || steps > r->second);
+    }
+    std::string rangeText() const {
+        const auto r = d_->stepRange();
+        return std::string(d_->name()) + " parameter range [" + std::to_string(r->first) + ", " +
+               std::to_string(r->second) + "]";
     }
 
     // A height alone (the tool's XY is not known yet).
@@ -203,18 +156,13 @@ class Writer {
         if (v < o_.envelope_mm.lo.z_mm - eps || v > o_.envelope_mm.hi.z_mm + eps)
             throw InputError(where + ": z = " + fmt(v, 4) + " mm is outside the machine's envelope [" +
                              fmt(o_.envelope_mm.lo.z_mm, 4) + ", " + fmt(o_.envelope_mm.hi.z_mm, 4) + "] mm");
-        if (lang_ == Language::Rml1 && (z < static_cast<std::int64_t>(m_.rml_min) || z > static_cast<std::int64_t>(m_.rml_max)))
-            throw InputError(where + ": z = " + fmt(v, 4) + " mm is " + std::to_string(z) +
-                             " steps, outside the RML-1 parameter range [" + std::to_string(static_cast<std::int64_t>(m_.rml_min)) + ", " +
-                             std::to_string(static_cast<std::int64_t>(m_.rml_max)) + "]");
+        if (outsideRange(z))
+            throw InputError(where + ": z = " + fmt(v, 4) + " mm is " + std::to_string(z) + " steps, outside the " +
+                             rangeText());
     }
 
     // Speeds as written: never faster than asked (rounded down), never above `limit`.
-    double speedAsWritten(double mm_s, double limit) const {
-        const double v = std::min(mm_s, limit);
-        if (lang_ == Language::Rml1) return std::floor(v * 10.0 + 1e-9) / 10.0;  // V in 0.1 mm/s
-        return std::floor(v * 60.0 * 10.0 + 1e-9) / 600.0;                       // F in 0.1 mm/min
-    }
+    double speedAsWritten(double mm_s, double limit) const { return d_->speedAsWritten(std::min(mm_s, limit)); }
 
     // The fastest the machine may be told to move from cur_ to `q` as `kind`:
     // its XY limit, and its Z limit on the move's Z component.
@@ -241,20 +189,11 @@ class Writer {
         if (!(v > 0.0)) throw InputError(where() + ": speed " + fmt(mm_s, 4) + " mm/s rounds to 0 in the machine's units");
         if (v == speed_) return;
         speed_ = v;
-        if (lang_ == Language::Rml1) {
-            std::string s = "V";
-            s += fmt(v, 1);
-            emit(CommandKind::Speed, s);
-        }  // G-code: F goes on the next G1
+        if (const auto s = d_->speed(v)) emit(CommandKind::Speed, *s);  // else it goes on the next feed move
         f_pending_ = true;
     }
 
-    int spindleCode(double rpm) const { return planner::rmlSpindleCode(m_, rpm); }
-    double codeRpm(int code) const { return planner::rpmFromRmlSpindleCode(m_, code); }
-    double rpmAsWritten(double rpm) const {
-        if (lang_ == Language::Rml1) return codeRpm(spindleCode(rpm));
-        return std::round(std::clamp(rpm, m_.spindle_min_rpm, m_.spindle_max_rpm));
-    }
+    double rpmAsWritten(double rpm) const { return d_->rpmAsWritten(rpm); }
 
     void spindleOn(double rpm, const std::string& where) {
         const double written = rpmAsWritten(rpm);
@@ -262,29 +201,13 @@ class Writer {
         if (rpm < m_.spindle_min_rpm * (1 - 1e-9) || rpm > m_.spindle_max_rpm * (1 + 1e-9))
             spdlog::warn("{}: spindle {} rev/min is outside the machine's {}..{}; {} written", where, rpm,
                          m_.spindle_min_rpm, m_.spindle_max_rpm, written);
-        if (lang_ == Language::Rml1) {
-            std::string s = "!RC";
-            appendInt(s, spindleCode(rpm));
-            emit(CommandKind::Spindle, s);
-            if (!spindle_on_) emit(CommandKind::Spindle, "!MC1");
-            if (o_.spindle_spinup_s > 0.0) {
-                std::string w = "W";
-                appendInt(w, std::llround(o_.spindle_spinup_s * 1000.0));
-                emit(CommandKind::Dwell, w);
-            }
-        } else {
-            std::string s = "S";
-            appendInt(s, std::llround(written));
-            s += " M3";
-            emit(CommandKind::Spindle, s);
-            if (o_.spindle_spinup_s > 0.0) emit(CommandKind::Dwell, "G4 P" + fmt(o_.spindle_spinup_s, 3));
-        }
+        emit(d_->spindleOn(rpm, spindle_on_, o_.spindle_spinup_s));
         spindle_on_ = true;
         rpm_ = written;
     }
 
     void spindleOff() {
-        emit(CommandKind::Spindle, lang_ == Language::Rml1 ? "!MC0" : "M5");
+        emit(CommandKind::Spindle, d_->spindleOff());
         spindle_on_ = false;
     }
 
@@ -293,34 +216,9 @@ class Writer {
         if (xy_known_ && q == cur_) return;  // nothing to do
         std::string& s = scratch_;
         s.clear();
-        if (lang_ == Language::Rml1) {
-            s += 'Z';
-            appendInt(s, q.x);
-            s += ',';
-            appendInt(s, q.y);
-            s += ',';
-            appendInt(s, q.z);
-        } else {
-            const bool rapid = kind == CommandKind::Rapid;
-            s += rapid ? "G0" : "G1";
-            auto word = [&](char letter, std::int64_t v, std::int64_t was) {
-                if (xy_known_ && v == was) return;
-                s += ' ';
-                s += letter;
-                appendFixed(s, v * grid_units_, decimals_);
-            };
-            word('X', q.x, cur_.x);
-            word('Y', q.y, cur_.y);
-            if (!(xy_known_ || z_known_) || q.z != cur_.z) {
-                s += " Z";
-                appendFixed(s, q.z * grid_units_, decimals_);
-            }
-            if (!rapid && f_pending_) {
-                s += " F";
-                s += fmt(speed_ * 60.0, 1);
-                f_pending_ = false;
-            }
-        }
+        if (d_->straight(s, kind, q, ModalPosition{cur_, xy_known_, z_known_},
+                         f_pending_ ? std::optional<double>(speed_) : std::nullopt))
+            f_pending_ = false;  // the feed went on this move
         emit(kind, s);
         cur_ = q;
         xy_known_ = true;
@@ -333,7 +231,7 @@ class Writer {
         StepPoint q = cur_;
         q.z = z;
         check(q, where);
-        if (lang_ == Language::Rml1) setSpeed(rapid_mm_s, speedLimit(CommandKind::Rapid, q), where);
+        if (d_->rapidsUseSetSpeed()) setSpeed(rapid_mm_s, speedLimit(CommandKind::Rapid, q), where);
         moveTo(q, CommandKind::Rapid);
     }
 
@@ -341,29 +239,8 @@ class Writer {
         pass_ = -1;
         comment("caustic program for " + path_.machine + ", tool " + path_.tool);
         checkZ(safe, "pass '" + path_.passes.front().name + "' safe height");
-        if (lang_ == Language::Rml1) {
-            emit(CommandKind::Setup, "", false);  // ";;": clears a half-received command
-            emit(CommandKind::Setup, "^IN", false);
-            spindleOff();
-            emit(CommandKind::Setup, "PA");
-            std::string pz = "!PZ";
-            appendInt(pz, safe);
-            pz += ',';
-            appendInt(pz, safe);
-            emit(CommandKind::Setup, pz);
-            // PU / PD move Z at !VZ: only PU is used, to raise the tool at the start.
-            std::string vz = "!VZ";
-            vz += fmt(speedAsWritten(path_.passes.front().rapid_mm_s, m_.rapid_z_mm_s), 1);
-            emit(CommandKind::Speed, vz);
-            emit(CommandKind::Rapid, "PU");  // up to the safe height where the tool is
-        } else {
-            emit(CommandKind::Setup, "G21 G90 G94");
-            emit(CommandKind::Setup, "G17");
-            spindleOff();
-            std::string s = "G0 Z";
-            appendFixed(s, safe * grid_units_, decimals_);
-            emit(CommandKind::Rapid, s);
-        }
+        emit(d_->begin(safe, std::min(path_.passes.front().rapid_mm_s, m_.rapid_z_mm_s)));
+        spindle_on_ = false;
         cur_.z = safe;
         z_known_ = true;
         xy_known_ = false;
@@ -377,7 +254,7 @@ class Writer {
         info.first_command = prog_.commands.size();
         info.feed_mm_s = speedAsWritten(p.feed_mm_s, m_.max_feed_xy_mm_s);
         info.plunge_feed_mm_s = speedAsWritten(p.plunge_feed_mm_s, m_.max_feed_z_mm_s);
-        info.rapid_mm_s = lang_ == Language::Rml1 ? speedAsWritten(p.rapid_mm_s, m_.rapid_xy_mm_s) : 0.0;
+        info.rapid_mm_s = d_->rapidsUseSetSpeed() ? speedAsWritten(p.rapid_mm_s, m_.rapid_xy_mm_s) : 0.0;
         info.spindle_rpm = rpmAsWritten(p.spindle_rpm);
         const std::string where = "pass '" + p.name + "'";
         comment("pass " + p.name + ": feed " + fmt(info.feed_mm_s) + " mm/s, spindle " + fmt(info.spindle_rpm, 0) +
@@ -425,12 +302,12 @@ class Writer {
             if (first && !xy_known_ && m.to.z != cur_.z) {  // across at the current height first
                 StepPoint q{m.to.x, m.to.y, cur_.z};
                 check(q, at);
-                if (lang_ == Language::Rml1) setSpeed(p.rapid_mm_s, speedLimit(CommandKind::Rapid, q), at);
+                if (d_->rapidsUseSetSpeed()) setSpeed(p.rapid_mm_s, speedLimit(CommandKind::Rapid, q), at);
                 moveTo(q, CommandKind::Rapid);
             }
             first = false;
             if (kind != CommandKind::Rapid) spindleOn(p.spindle_rpm, where);
-            if (lang_ == Language::Rml1 || kind != CommandKind::Rapid) setSpeed(speed, speedLimit(kind, m.to), at);
+            if (d_->rapidsUseSetSpeed() || kind != CommandKind::Rapid) setSpeed(speed, speedLimit(kind, m.to), at);
             moveTo(m.to, kind);
         }
         raiseTo(safe, p.rapid_mm_s, where + " end");
@@ -487,20 +364,19 @@ class Writer {
         park.z = std::max(park.z, top);
         check(park, "park position");
         raiseTo(park.z, lastp.rapid_mm_s, "park position");
-        if (lang_ == Language::Rml1) setSpeed(lastp.rapid_mm_s, speedLimit(CommandKind::Rapid, park), "park");
+        if (d_->rapidsUseSetSpeed()) setSpeed(lastp.rapid_mm_s, speedLimit(CommandKind::Rapid, park), "park");
         moveTo(park, CommandKind::Rapid);
-        if (lang_ == Language::Gcode) emit(CommandKind::End, "M2");
+        emit(d_->end());
     }
 
-    Language lang_;
     const Toolpath& path_;
     PostOptions o_;
     const planner::Machine& m_;
     double step_;
+    std::unique_ptr<Dialect> dialect_;
+    const Dialect* d_ = nullptr;
     Program prog_;
     QuantisationReport report_;
-    int decimals_ = 0;
-    std::int64_t grid_units_ = 1;
     std::uint32_t line_ = 1;
     std::int32_t pass_ = -1;
     StepPoint cur_;

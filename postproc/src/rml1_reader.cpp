@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "caustic/postproc/dialect.h"
 #include "caustic/postproc/program_reader.h"
 #include "reader_support.h"
 
@@ -219,7 +220,7 @@ ReadCommand ProgramReader::executeRml1(std::string_view s, std::vector<Canonical
             return fail(p.empty() ? t.name_at : p[0].at, "!RC takes a spindle speed code " +
                                                              std::to_string(machine.rml_rc_min) + ".." +
                                                              std::to_string(machine.rml_rc_max));
-        state_.spindle_rpm = planner::rpmFromRmlSpindleCode(machine, static_cast<int>(p[0].value));
+        state_.spindle_rpm = rpmFromRmlSpindleCode(machine, static_cast<int>(p[0].value));
         r.command.kind = CommandKind::Spindle;
     } else if (name == "W" || name == "!DW") {
         if (!needCount(1, 1) || p[0].value < 0.0 || p[0].value > 3.6e6)

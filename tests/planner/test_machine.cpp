@@ -8,15 +8,9 @@
 
 using namespace caustic::planner;
 
-TEST(Machine, LinkRateAndSpindleCodes) {
+TEST(Machine, LinkRate) {
     const Machine m;
     EXPECT_DOUBLE_EQ(linkBytesPerSecond(m), 960.0);
-    EXPECT_EQ(rmlSpindleCode(m, 8000), 1);
-    EXPECT_EQ(rmlSpindleCode(m, 30000), 15);
-    EXPECT_EQ(rmlSpindleCode(m, 1000), 1);
-    EXPECT_EQ(rmlSpindleCode(m, 99999), 15);
-    EXPECT_EQ(rmlSpindleCode(m, 19000), 8);  // halfway: 1 + 7
-    for (int c = 1; c <= 15; ++c) EXPECT_EQ(rmlSpindleCode(m, rpmFromRmlSpindleCode(m, c)), c);
     EXPECT_NO_THROW(validate(m, "default"));
 }
 

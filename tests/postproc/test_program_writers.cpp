@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "caustic/core/util/error.h"
+#include "caustic/postproc/dialect.h"
 #include "caustic/postproc/gcode_writer.h"
 #include "caustic/postproc/program_reader.h"
 #include "caustic/postproc/rml1_writer.h"
@@ -161,7 +162,7 @@ TEST_P(Writers, RoundTripWithinHalfAStep) {
         o.merge_collinear = false;
         const Program p = write(GetParam(), t, o);
         const ParsedProgram parsed = parseOk(p);
-        const double step = machineStepMm(o.machine, GetParam());
+        const double step = planner::programStepMm(o.machine, GetParam());
         // Heights round up by less than a step, plus the XY raise when off the grid.
         const double above = step + (on_grid ? 0.0 : o.xy_slope_bound * step * 0.7072);
         test::expectRoundTrip(t, parsed.moves, step, above, GetParam() == Language::Rml1);
@@ -182,7 +183,7 @@ TEST_P(Writers, MergingStaysAboveThePathWithinTheTolerance) {
         o.merge_tolerance_mm = tol;
         const Program p = write(GetParam(), t, o);
         const ParsedProgram parsed = parseOk(p);
-        const double step = machineStepMm(o.machine, GetParam());
+        const double step = planner::programStepMm(o.machine, GetParam());
         // Every planned cut point lies under a parsed feed move at its XY, by at most a step + tol.
         for (const auto& pass : t.passes)
             for (const auto& m : pass.moves) {
@@ -210,7 +211,7 @@ TEST_P(Writers, SpindleOnBeforeCuttingAndProgramsEndRaisedAndParked) {
     const PostOptions o = test::egxOptions();
     const Program p = write(GetParam(), t, o);
     const ParsedProgram parsed = parseOk(p);
-    const double step = machineStepMm(o.machine, GetParam());
+    const double step = planner::programStepMm(o.machine, GetParam());
     test::expectSafe(parsed.moves, parsed.final_state, 3.0, t.park_mm, step);
     // The spindle goes on before the first feed move and off once, at the end, after the last cut.
     std::size_t first_feed = 0, last_feed = 0;

@@ -8,7 +8,7 @@
 //
 // Resume (`resume_from` = the journal's done count k > 0): the modal state
 // before command k is rebuilt from the program with postproc's reader, and
-// these re-entry commands go first (RML-1):
+// these re-entry commands go first, as postproc/dialect.h spells them (RML-1):
 //   PA;  !VZ v;  !PZ s,s;  PU;        raise where the tool is, to safe height s
 //   V r;  Z x,y,s;                    across at safe height, above command k's start
 //   !RC c;  !MC1;  W ms;              the spindle as it was (if it was on)

@@ -1,7 +1,7 @@
 #pragma once
 // The mill: its working envelope, resolution, speeds, acceleration, spindle
 // and serial link (docs/machining.md). Values come from a machine file
-// (configs/machines/*.toml, read by apps/cli/machine_config.h); the defaults
+// (configs/machines/*.toml, read by pipeline/config/machine_config.h); the defaults
 // below equal configs/machines/egx-600.toml. What is unverified for the EGX-600
 // is marked so, here and in the file.
 
@@ -89,11 +89,6 @@ double programStepMm(const Machine& machine, Language language);
 // Bytes per second the serial link carries: baud_rate / frame_bits (960 at 9600 8N1).
 double linkBytesPerSecond(const Machine& machine);
 
-// The !RC code for a spindle speed: linear between (spindle_min_rpm, rml_rc_min)
-// and (spindle_max_rpm, rml_rc_max), rounded to the nearest code, clamped to the range.
-int rmlSpindleCode(const Machine& machine, double rpm);
-// The spindle speed an !RC code stands for (the inverse map).
-double rpmFromRmlSpindleCode(const Machine& machine, int code);
 
 // Throws InputError naming `what` for a machine that cannot be: an envelope,
 // resolution, speed, acceleration or baud rate <= 0, a junction deviation or mechanical step < 0,

@@ -45,7 +45,4 @@ struct PostOptions {
 // stock's lower-left corner on its top face (planner/stock.h).
 planner::Box3 envelopeInWorkFrame(const planner::Machine& machine, const planner::Stock& stock);
 
-// The machine step of a language (mm): 1 / rml_steps_per_mm for RML-1, resolution_mm for G-code.
-double machineStepMm(const planner::Machine& machine, planner::Language language);
-
 }  // namespace caustic::postproc
