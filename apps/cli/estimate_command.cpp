@@ -8,6 +8,7 @@
 
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
@@ -15,17 +16,6 @@
 #include "caustic/pipeline/mill.h"
 
 namespace caustic::cli {
-namespace {
-
-std::string hms(double s) {
-    const long t = std::lround(s);
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
-    return buf;
-}
-
-}  // namespace
-
 postproc::Language programLanguage(const std::filesystem::path& file, const std::optional<std::string>& format) {
     if (format) {
         if (*format == "rml") return postproc::Language::Rml1;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "caustic/core/util/format.h"
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/image_io.h"
@@ -22,12 +23,6 @@
 namespace caustic::cli {
 namespace {
 
-std::string str(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-}
-
 bool samePath(const std::filesystem::path& a, const std::filesystem::path& b) {
     std::error_code ea, eb;
     const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
@@ -38,14 +33,14 @@ bool samePath(const std::filesystem::path& a, const std::filesystem::path& b) {
 WallGrid rectangleGrid(const std::vector<double>& r, double pixel_mm) {
     if (!std::all_of(r.begin(), r.end(), [](double v) { return std::isfinite(v); }) || !(r[2] > r[0]) ||
         !(r[3] > r[1]))
-        throw InputError("--wall-mm must be X0,Y0,X1,Y1 with X1 > X0 and Y1 > Y0, got " + str(r[0]) + "," + str(r[1]) +
-                         "," + str(r[2]) + "," + str(r[3]));
+        throw InputError("--wall-mm must be X0,Y0,X1,Y1 with X1 > X0 and Y1 > Y0, got " + general(r[0]) + "," + general(r[1]) +
+                         "," + general(r[2]) + "," + general(r[3]));
     if (!(pixel_mm > 0.0) || !std::isfinite(pixel_mm))
-        throw InputError("--pixel-mm must be a positive number of mm, got " + str(pixel_mm));
+        throw InputError("--pixel-mm must be a positive number of mm, got " + general(pixel_mm));
     auto count = [&](double length) {
         const double q = length / pixel_mm, n = std::round(q);
         const double c = std::abs(q - n) <= 1e-9 * std::max(1.0, q) ? n : std::ceil(q);
-        if (c > 1e8) throw InputError("--wall-mm: " + str(length) + " mm in " + str(pixel_mm) + " mm pixels is too many");
+        if (c > 1e8) throw InputError("--wall-mm: " + general(length) + " mm in " + general(pixel_mm) + " mm pixels is too many");
         return static_cast<int>(std::max(1.0, c));
     };
     WallGrid g;
@@ -114,9 +109,9 @@ void runWave(const SimulateCommand& c) {
         !(c.window_mm[2] > c.window_mm[0]) || !(c.window_mm[3] > c.window_mm[1]))
         throw InputError("--window-mm must be X0,Y0,X1,Y1 with X1 > X0 and Y1 > Y0");
     if (!(c.wave_pitch_um >= 0.0) || !std::isfinite(c.wave_pitch_um))
-        throw InputError("--wave-pitch-um must be 0 (automatic) or a positive number of um, got " + str(c.wave_pitch_um));
+        throw InputError("--wave-pitch-um must be 0 (automatic) or a positive number of um, got " + general(c.wave_pitch_um));
     if (c.distance_mm && (!(*c.distance_mm > 0.0) || !std::isfinite(*c.distance_mm)))
-        throw InputError("--distance-mm must be a positive number of mm, got " + str(*c.distance_mm));
+        throw InputError("--distance-mm must be a positive number of mm, got " + general(*c.distance_mm));
     if (!c.light_mm.empty()) throw InputError("--wave lights the window with collimated light; drop --light-mm");
     if (c.fresnel) throw InputError("--wave has no Fresnel transmittance; drop --fresnel");
     if (!c.wall_mm.empty() && c.wall_mm.size() != 4)
@@ -266,7 +261,7 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
     std::filesystem::path pfm_path = c.output;
     pfm_path.replace_extension(".pfm");
     if (c.distance_mm && (!(*c.distance_mm > 0.0) || !std::isfinite(*c.distance_mm)))
-        throw InputError("--distance-mm must be a positive number of mm, got " + str(*c.distance_mm));
+        throw InputError("--distance-mm must be a positive number of mm, got " + general(*c.distance_mm));
     if (!c.light_mm.empty() && c.light_mm.size() != 3)
         throw InputError("--light-mm takes X,Y,Z (three numbers), got " + std::to_string(c.light_mm.size()));
     if (!c.wall_mm.empty() && c.wall_mm.size() != 4)

@@ -63,11 +63,7 @@ planner::Point3 along(const std::vector<postproc::CanonicalMove>& moves, double 
     return moves.empty() ? planner::Point3{} : moves.back().to_mm;
 }
 
-std::string mm(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.3f", std::abs(v) < 5e-4 ? 0.0 : v);
-    return b;
-}
+std::string mm(double v) { return fixed(std::abs(v) < 5e-4 ? 0.0 : v, 3); }
 
 }  // namespace
 

@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/machine/grbl_device.h"
 #include "caustic/machine/motion_clock.h"
 #include "caustic/postproc/dialect.h"
@@ -104,7 +105,7 @@ class GrblStreamer : public StreamSession {
         while (done < bytes.size()) {
             done += link_.write(bytes.substr(done), Millis(50));
             if (done < bytes.size() && now() > deadline)
-                throw JobError("the link holds back " + what + ": not sent in " + formatSeconds(timeout_s) + " s");
+                throw JobError("the link holds back " + what + ": not sent in " + general(timeout_s) + " s");
         }
         result_.bytes_sent += bytes.size();
     }
@@ -238,7 +239,7 @@ class GrblStreamer : public StreamSession {
         while (status_outstanding_) {
             if (now() >= deadline)
                 throw JobError("the device does not answer: no status report ('?') " + why + " within " +
-                               formatSeconds(o_.reply_timeout_s) + " s; " + confirmedText());
+                               general(o_.reply_timeout_s) + " s; " + confirmedText());
             readSome(Millis(20));
         }
     }
@@ -261,7 +262,7 @@ class GrblStreamer : public StreamSession {
         const double banner_deadline = now() + o_.reply_timeout_s;
         while (!reset_seen_) {
             if (now() >= banner_deadline)
-                throw JobError("the device does not answer: no banner after a soft reset within " + formatSeconds(o_.reply_timeout_s) + " s");
+                throw JobError("the device does not answer: no banner after a soft reset within " + general(o_.reply_timeout_s) + " s");
             readSome(Millis(20));
         }
         fault_.clear();
@@ -370,7 +371,7 @@ class GrblStreamer : public StreamSession {
                 last_poll = now();
             }
             if (status_outstanding_ && now() - status_sent_s_ > o_.reply_timeout_s) {
-                stop("the device does not answer: no status report within " + formatSeconds(o_.reply_timeout_s) + " s; " +
+                stop("the device does not answer: no status report within " + general(o_.reply_timeout_s) + " s; " +
                          confirmedText() + " (stop the machine at its panel if it still moves)",
                      false);
             }

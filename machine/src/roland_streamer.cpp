@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/machine/motion_clock.h"
 #include "caustic/postproc/dialect.h"
 #include "stream_session.h"
@@ -89,7 +90,7 @@ class RolandStreamer : public StreamSession {
     // Reads one answer within the reply timeout; none is a stalled device.
     std::string answer(const std::string& what) {
         if (auto a = answerWithin(o_.reply_timeout_s)) return *a;
-        throw JobError("the device does not answer: no reply to " + what + " within " + formatSeconds(o_.reply_timeout_s) +
+        throw JobError("the device does not answer: no reply to " + what + " within " + general(o_.reply_timeout_s) +
                        " s; " + confirmedText());
     }
 
@@ -347,8 +348,8 @@ class RolandStreamer : public StreamSession {
                     const double allowed = allowedStallS(firstItemMaybeHeld(on_wire), next);
                     if (stalled(allowed))
                         throw JobError("the device stalled: its handshake held the link for " +
-                                       formatSeconds(std::round(now() - held_since)) + " s (the time model allows " +
-                                       formatSeconds(std::round(allowed)) + " s); " + confirmedText());
+                                       general(std::round(now() - held_since)) + " s (the time model allows " +
+                                       general(std::round(allowed)) + " s); " + confirmedText());
                 } else {
                     held_since = -1.0;
                 }

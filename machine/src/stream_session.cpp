@@ -12,12 +12,6 @@ std::string describeCommand(const postproc::ParsedProgram& p, std::size_t k) {
     return "command " + std::to_string(k + 1) + " (line " + std::to_string(p.program.commands[k].line) + ": '" + body + "')";
 }
 
-std::string formatSeconds(double s) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", s);
-    return b;
-}
-
 StreamSession::StreamSession(const postproc::ParsedProgram& p, Transport& link, const planner::Machine& m,
                              const postproc::ReadOptions& read, const StreamOptions& o)
     : p_(p), link_(link), m_(m), read_(read), o_(o), times_(commandTimes(p, m)) {
@@ -80,8 +74,8 @@ double StreamSession::allowedStallS(std::size_t from, std::size_t sent) const {
 }
 
 std::string StreamSession::stalledText(const std::string& what, double allowed_s) const {
-    return "the device stalled: no " + what + " for " + formatSeconds(std::round(now() - last_progress_s_)) +
-           " s (the time model allows " + formatSeconds(std::round(allowed_s)) + " s); " + confirmedText();
+    return "the device stalled: no " + what + " for " + general(std::round(now() - last_progress_s_)) +
+           " s (the time model allows " + general(std::round(allowed_s)) + " s); " + confirmedText();
 }
 
 }  // namespace caustic::machine::detail

@@ -17,9 +17,6 @@ namespace caustic::machine::detail {
 // "command 12 (line 14: 'PD100,200;')"; "the end of the program" past the end.
 std::string describeCommand(const postproc::ParsedProgram& program, std::size_t k);
 
-// Seconds as "%g".
-std::string formatSeconds(double s);
-
 class StreamSession {
   public:
     virtual ~StreamSession() = default;

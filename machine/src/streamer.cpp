@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/machine/motion_clock.h"
 #include "caustic/postproc/dialect.h"
 #include "grbl_streamer.h"
@@ -14,7 +14,6 @@
 namespace caustic::machine {
 
 using detail::describeCommand;
-using detail::formatSeconds;
 using postproc::Language;
 
 std::vector<double> commandTimes(const postproc::ParsedProgram& p, const planner::Machine& machine) {
@@ -57,15 +56,15 @@ std::vector<std::string> reentryCommands(const postproc::ParsedProgram& p, std::
 void validate(const StreamOptions& o) {
     auto seconds = [](double v, const char* flag) {
         if (!(v > 0.0 && v <= 86400.0))
-            throw InputError(std::string(flag) + " must be a number of seconds in (0, 86400], got " + formatSeconds(v));
+            throw InputError(std::string(flag) + " must be a number of seconds in (0, 86400], got " + general(v));
     };
     seconds(o.poll_interval_s, "--poll-s");
     seconds(o.reply_timeout_s, "--reply-timeout-s");
     seconds(o.stall_timeout_s, "--stall-timeout-s");
     seconds(o.write_timeout_s, "the write timeout");
-    if (!(o.spinup_s >= 0.0 && o.spinup_s <= 3600.0)) throw InputError("the spin-up dwell must be 0..3600 s, got " + formatSeconds(o.spinup_s));
+    if (!(o.spinup_s >= 0.0 && o.spinup_s <= 3600.0)) throw InputError("the spin-up dwell must be 0..3600 s, got " + general(o.spinup_s));
     if (!(o.plunge_feed_mm_s > 0.0 && std::isfinite(o.plunge_feed_mm_s)))
-        throw InputError("the plunge feed must be positive, got " + formatSeconds(o.plunge_feed_mm_s));
+        throw InputError("the plunge feed must be positive, got " + general(o.plunge_feed_mm_s));
 }
 
 void checkSpindleOnWhileCutting(const postproc::ParsedProgram& p) {
@@ -73,9 +72,7 @@ void checkSpindleOnWhileCutting(const postproc::ParsedProgram& p) {
         if (m.motion != postproc::Motion::Feed || m.spindle_on) continue;
         const double lowest_mm = std::min(m.from_mm.z_mm, m.to_mm.z_mm);
         if (lowest_mm < -1e-9) {
-            char z[32];
-            std::snprintf(z, sizeof z, "%.3f", lowest_mm);
-            throw InputError("send: " + describeCommand(p, m.command) + " cuts below the stock's top (to z = " + z +
+            throw InputError("send: " + describeCommand(p, m.command) + " cuts below the stock's top (to z = " + fixed(lowest_mm, 3) +
                              " mm) with the spindle off; nothing was sent");
         }
     }

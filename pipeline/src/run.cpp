@@ -31,7 +31,6 @@ constexpr double kFocusFactors[] = {0.8, 0.9, 1.0, 1.1, 1.2};
 // Standard cast PMMA block thicknesses (mm).
 constexpr double kStockThicknessesMm[] = {10, 12, 15, 20, 25, 30, 40};
 
-std::string fmt2(double v, int decimals = 2) { return fmt::format("{:.{}f}", v, decimals); }
 
 struct Run {
     RunOutcome& out;
@@ -200,7 +199,7 @@ void reportStage(Run& r, const StepClock& clock) {
     if (o.stock_thickened)
         writeFileAtomically(r.dir / "stock.toml",
                             stockToml(o.stock, "Thicker than the job's stock '" + o.job.stock.name + "', which the lens (" +
-                                                   fmt2(o.thickness_max_mm) + " mm) does not fit."));
+                                                   fixed(o.thickness_max_mm, 2) + " mm) does not fit."));
     o.tip_table_mm = tipBoxOnTable(o.mill.plan.toolpath, o.stock);
     o.steps = clock.steps();
     o.seconds = clock.elapsedS();
@@ -215,8 +214,8 @@ void reportStage(Run& r, const StepClock& clock) {
 double standardStockThicknessMm(double t) {
     for (double s : kStockThicknessesMm)
         if (t <= s) return s;
-    throw InputError("the lens is " + fmt2(t) + " mm thick, more than the thickest stock block (" +
-                     fmt2(kStockThicknessesMm[std::size(kStockThicknessesMm) - 1], 0) + " mm)");
+    throw InputError("the lens is " + fixed(t, 2) + " mm thick, more than the thickest stock block (" +
+                     fixed(kStockThicknessesMm[std::size(kStockThicknessesMm) - 1], 0) + " mm)");
 }
 
 RunJob loadRunJob(const fs::path& image, const std::optional<fs::path>& job_file) {
@@ -234,8 +233,8 @@ RunJob loadRunJob(const fs::path& image, const std::optional<fs::path>& job_file
     const std::string where = job_file ? job_file->string() : std::string("the job");
     const double steps = mj.dry_run_pixel_mm / j.machine.resolution_mm;
     if (std::abs(steps - std::round(steps)) > 1e-6)
-        throw InputError(where + ": dry_run.pixel_mm = " + fmt2(mj.dry_run_pixel_mm, 4) +
-                         " must be a whole number of the machine's " + fmt2(j.machine.resolution_mm, 4) + " mm steps");
+        throw InputError(where + ": dry_run.pixel_mm = " + fixed(mj.dry_run_pixel_mm, 4) +
+                         " must be a whole number of the machine's " + fixed(j.machine.resolution_mm, 4) + " mm steps");
     (void)loadLuminance(image);  // a bad picture fails here, not after a minute
     return j;
 }

@@ -18,8 +18,7 @@ using report::HtmlTable;
 
 constexpr int kWallPx = 300;  // the wall pictures' shown width
 
-std::string fmt2(double v, int decimals = 2) { return fmt::format("{:.{}f}", v, decimals); }
-std::string psnrText(double db) { return std::isfinite(db) ? fmt2(db) + " dB" : std::string("inf"); }
+std::string psnrText(double db) { return std::isfinite(db) ? fixed(db, 2) + " dB" : std::string("inf"); }
 
 HtmlSection decompositionSection(const RunOutcome& o) {
     const DesignOutcome& d = o.design;
@@ -102,22 +101,22 @@ HtmlSection metricsSection(const RunOutcome& o) {
     HtmlSection s{"metrics", "Metrics", {}};
     HtmlTable t{{"quantity", "value"}, {}};
     auto row = [&](std::string k, std::string v) { t.rows.push_back({{std::move(k), std::move(v)}}); };
-    row("mixture vs target: PSNR / SSIM", psnrText(m.mixture_vs_target.psnr_db) + " / " + fmt2(m.mixture_vs_target.ssim, 3));
-    row("caustic vs target: PSNR / SSIM", psnrText(m.caustic_vs_target.psnr_db) + " / " + fmt2(m.caustic_vs_target.ssim, 3));
-    row("caustic vs mixture: SSIM", fmt2(m.caustic_vs_mixture.ssim, 3));
-    row("as milled vs target: PSNR / SSIM", psnrText(o.milled_vs_target.psnr_db) + " / " + fmt2(o.milled_vs_target.ssim, 3));
-    row("as milled vs ideal caustic: SSIM", fmt2(o.milled_vs_ideal.ssim, 3));
-    row("light inside the target", fmt2(100.0 * m.caustic_flux_inside_fraction) + " %");
-    row("total internal reflection", fmt2(100.0 * m.total_internal_reflection_fraction, 3) + " %");
-    row("relief depth", fmt2(a.depth_range_mm, 3) + " mm");
-    row("thickness", fmt2(o.thickness_min_mm) + " to " + fmt2(o.thickness_max_mm) + " mm");
-    row("steepest slope", fmt2(a.steepest_slope, 3));
-    row("border step after levelling (RMS)", fmt2(a.border_step_mm, 4) + " mm");
-    row("mesh: triangles, largest gap", std::to_string(o.mesh.triangles) + ", " + fmt2(o.mesh.max_deviation_mm, 4) + " mm");
+    row("mixture vs target: PSNR / SSIM", psnrText(m.mixture_vs_target.psnr_db) + " / " + fixed(m.mixture_vs_target.ssim, 3));
+    row("caustic vs target: PSNR / SSIM", psnrText(m.caustic_vs_target.psnr_db) + " / " + fixed(m.caustic_vs_target.ssim, 3));
+    row("caustic vs mixture: SSIM", fixed(m.caustic_vs_mixture.ssim, 3));
+    row("as milled vs target: PSNR / SSIM", psnrText(o.milled_vs_target.psnr_db) + " / " + fixed(o.milled_vs_target.ssim, 3));
+    row("as milled vs ideal caustic: SSIM", fixed(o.milled_vs_ideal.ssim, 3));
+    row("light inside the target", fixed(100.0 * m.caustic_flux_inside_fraction, 2) + " %");
+    row("total internal reflection", fixed(100.0 * m.total_internal_reflection_fraction, 3) + " %");
+    row("relief depth", fixed(a.depth_range_mm, 3) + " mm");
+    row("thickness", fixed(o.thickness_min_mm, 2) + " to " + fixed(o.thickness_max_mm, 2) + " mm");
+    row("steepest slope", fixed(a.steepest_slope, 3));
+    row("border step after levelling (RMS)", fixed(a.border_step_mm, 4) + " mm");
+    row("mesh: triangles, largest gap", std::to_string(o.mesh.triangles) + ", " + fixed(o.mesh.max_deviation_mm, 4) + " mm");
     row("photons per picture", std::to_string(m.photons));
     for (std::size_t k = 0; k < plan.figures.size(); ++k)
         row("simulated " + plan.toolpath.passes[k].name + " pass: gouge / residual max",
-            fmt2(plan.figures[k].max_gouge_mm, 6) + " / " + fmt2(plan.figures[k].max_residual_mm, 4) + " mm");
+            fixed(plan.figures[k].max_gouge_mm, 6) + " / " + fixed(plan.figures[k].max_residual_mm, 4) + " mm");
     s.blocks.push_back(t);
     return s;
 }
@@ -146,10 +145,10 @@ HtmlSection toolpathSection(const RunOutcome& o) {
         const auto& pe = plan.estimate.passes[k];
         const auto& re = re_all.passes[k];
         const double ge = k < ge_all.passes.size() ? ge_all.passes[k].time_s : std::nan("");
-        t.rows.push_back({{pe.name, std::to_string(re.moves), fmt2(re.cut_mm / 1000.0, 1), hms(pe.time_s), hms(re.time_s),
+        t.rows.push_back({{pe.name, std::to_string(re.moves), fixed(re.cut_mm / 1000.0, 1), hms(pe.time_s), hms(re.time_s),
                            hms(ge), hms(re.link_limited_time_s)}});
     }
-    t.rows.push_back({{"total", "", fmt2(re_all.cut_mm / 1000.0, 1), hms(plan.estimate.time_s), hms(re_all.time_s),
+    t.rows.push_back({{"total", "", fixed(re_all.cut_mm / 1000.0, 1), hms(plan.estimate.time_s), hms(re_all.time_s),
                        hms(ge_all.time_s), hms(re_all.link_limited_time_s)}});
     s.blocks.push_back(HtmlParagraph{
         fmt::format("Time per pass (h:mm:ss). The trapezoidal model uses the machine file's acceleration ({} mm/s^2) "
@@ -162,8 +161,8 @@ HtmlSection toolpathSection(const RunOutcome& o) {
                     "keeps up"},
                    {}};
     for (const auto& p : re_all.passes)
-        link.rows.push_back({{p.name, fmt2(p.bytes, 0), fmt2(p.link_bytes_s, 0), fmt2(p.peak_link_bytes_s, 0),
-                              fmt2(re_all.link_capacity_bytes_s, 0), p.link_keeps_up ? "yes" : "NO"},
+        link.rows.push_back({{p.name, fixed(p.bytes, 0), fixed(p.link_bytes_s, 0), fixed(p.peak_link_bytes_s, 0),
+                              fixed(re_all.link_capacity_bytes_s, 0), p.link_keeps_up ? "yes" : "NO"},
                              !p.link_keeps_up});
     s.blocks.push_back(HtmlParagraph{fmt::format("The link-rate check of job.rml at {} baud, {} bits a byte:",
                                                  machine.baud_rate, machine.frame_bits)});

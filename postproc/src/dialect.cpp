@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "caustic/core/util/error.h"
 #include "number_text.h"
@@ -12,7 +11,6 @@ namespace {
 
 using detail::appendFixed;
 using detail::appendInt;
-using detail::shortFixed;
 
 // ---- RML-1 (Roland): integer steps, commands end in ';'.
 class Rml1Dialect final : public Dialect {
@@ -46,14 +44,14 @@ class Rml1Dialect final : public Dialect {
                 {CommandKind::Spindle, spindleOff()},
                 {CommandKind::Setup, "PA"},
                 {CommandKind::Setup, pz},
-                {CommandKind::Speed, "!VZ" + shortFixed(speedAsWritten(rapid_z_mm_s), 1)},
+                {CommandKind::Speed, "!VZ" + trimmedFixed(speedAsWritten(rapid_z_mm_s), 1)},
                 {CommandKind::Rapid, "PU"}};  // up to the safe height where the tool is
     }
     std::vector<DialectCommand> end() const override { return {}; }
 
     std::optional<std::string> speed(double mm_s) const override {
         std::string s = "V";
-        s += shortFixed(mm_s, 1);
+        s += trimmedFixed(mm_s, 1);
         return s;
     }
 
@@ -121,11 +119,7 @@ class Rml1Dialect final : public Dialect {
     long steps(double mm) const { return std::lround(mm * m_.rml_steps_per_mm); }
     long stepsUp(double mm) const { return static_cast<long>(std::ceil(mm * m_.rml_steps_per_mm - 1e-9)); }
     // A re-entry speed: to 0.1 mm/s, at least 0.1.
-    static std::string speed1(double mm_s) {
-        char b[32];
-        std::snprintf(b, sizeof b, "%.1f", std::max(0.1, std::round(mm_s * 10.0) / 10.0));
-        return b;
-    }
+    static std::string speed1(double mm_s) { return fixed(std::max(0.1, std::round(mm_s * 10.0) / 10.0), 1); }
 };
 
 // ---- G-code (grbl dialect): decimal millimetres on the resolution's grid, one block a line.
@@ -141,7 +135,7 @@ class GcodeDialect final : public Dialect {
             }
         }
         if (decimals_ > 6)
-            throw InputError("machine resolution " + shortFixed(step_mm_, 9) + " mm is not a whole number of micrometres/10");
+            throw InputError("machine resolution " + trimmedFixed(step_mm_, 9) + " mm is not a whole number of micrometres/10");
     }
     Language language() const override { return Language::Gcode; }
     std::string_view name() const override { return "G-code"; }
@@ -197,7 +191,7 @@ class GcodeDialect final : public Dialect {
         }
         if (rapid || !feed_mm_s) return false;
         s += " F";
-        s += shortFixed(*feed_mm_s * 60.0, 1);
+        s += trimmedFixed(*feed_mm_s * 60.0, 1);
         return true;
     }
 
@@ -207,7 +201,7 @@ class GcodeDialect final : public Dialect {
         appendInt(s, std::llround(rpmAsWritten(rpm)));
         s += " M3";
         out.push_back({CommandKind::Spindle, s});
-        if (spinup_s > 0.0) out.push_back({CommandKind::Dwell, "G4 P" + shortFixed(spinup_s, 3)});
+        if (spinup_s > 0.0) out.push_back({CommandKind::Dwell, "G4 P" + trimmedFixed(spinup_s, 3)});
         return out;
     }
     std::string spindleOff() const override { return "M5"; }
@@ -242,15 +236,7 @@ class GcodeDialect final : public Dialect {
 
   private:
     // A re-entry number: to 10^-4, trailing zeros dropped, never "-0".
-    static std::string num(double v) {
-        char b[40];
-        std::snprintf(b, sizeof b, "%.4f", v);
-        std::string s = b;
-        while (!s.empty() && s.back() == '0') s.pop_back();
-        if (!s.empty() && s.back() == '.') s.pop_back();
-        if (s == "-0") s = "0";
-        return s;
-    }
+    static std::string num(double v) { return trimmedFixed(v, 4); }
 
     int decimals_ = 0;
     std::int64_t grid_units_ = 1;

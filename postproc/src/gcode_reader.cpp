@@ -19,12 +19,6 @@ struct Word {
     std::size_t at = 0;
 };
 
-std::string numberText(double v) {
-    std::string s = std::to_string(v);
-    while (!s.empty() && s.back() == '0') s.pop_back();
-    if (!s.empty() && s.back() == '.') s.pop_back();
-    return s;
-}
 
 }  // namespace
 
@@ -86,7 +80,7 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
         if (n.too_long) return fail(j, "number with more digits than a double holds exactly");
         if (std::abs(n.value) > options_.gcode_max_abs_value)
             return fail(j, "number " + std::string(line.substr(j, n.length)) + " is out of range (|v| <= " +
-                               numberText(options_.gcode_max_abs_value) + ")");
+                               trimmedFixed(options_.gcode_max_abs_value, 6) + ")");
         words.push_back({letter, n.value, n.integer, i});
         i = j + n.length;
     }
@@ -110,7 +104,7 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
         switch (w.letter) {
             case 'G': {
                 if (!w.integer && w.value != std::floor(w.value))
-                    return fail(w.at, "unsupported G-code G" + numberText(w.value));
+                    return fail(w.at, "unsupported G-code G" + trimmedFixed(w.value, 6));
                 const int g = static_cast<int>(w.value);
                 if (g == 0 || g == 1) {
                     if (motion || dwell || home) return fail(w.at, "two motion commands in one block");
@@ -133,7 +127,7 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
                 } else if (g == 2 || g == 3) {
                     return fail(w.at, "arcs (G" + std::to_string(g) + ") are not supported");
                 } else {
-                    return fail(w.at, "unsupported G-code G" + numberText(w.value));
+                    return fail(w.at, "unsupported G-code G" + trimmedFixed(w.value, 6));
                 }
                 break;
             }
@@ -149,7 +143,7 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
                 } else if (m == 6) {
                     return fail(w.at, "tool changes (M6) are not supported");
                 } else {
-                    return fail(w.at, "unsupported M-code M" + numberText(w.value));
+                    return fail(w.at, "unsupported M-code M" + trimmedFixed(w.value, 6));
                 }
                 break;
             }
@@ -185,12 +179,12 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
     // units and distance mode, home, motion, end.
     r.command.kind = CommandKind::Setup;
     if (f) {
-        if (!(*f > 0.0)) return fail(f_at, "feed F must be > 0 mm/min, got " + numberText(*f));
+        if (!(*f > 0.0)) return fail(f_at, "feed F must be > 0 mm/min, got " + trimmedFixed(*f, 6));
         state_.feed_mm_s = *f / 60.0 * (inches.value_or(state_.inches) ? 25.4 : 1.0);
         r.command.kind = CommandKind::Speed;
     }
     if (sp) {
-        if (*sp < 0.0) return fail(s_at, "spindle speed S must be >= 0, got " + numberText(*sp));
+        if (*sp < 0.0) return fail(s_at, "spindle speed S must be >= 0, got " + trimmedFixed(*sp, 6));
         state_.spindle_rpm = *sp;
         r.command.kind = CommandKind::Spindle;
     }
@@ -199,7 +193,7 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
         r.command.kind = CommandKind::Spindle;
     }
     if (dwell) {
-        if (*pv < 0.0) return fail(p_at, "dwell P must be >= 0 s, got " + numberText(*pv));
+        if (*pv < 0.0) return fail(p_at, "dwell P must be >= 0 s, got " + trimmedFixed(*pv, 6));
         r.dwell_s = *pv;
         r.command.kind = CommandKind::Dwell;
     }

@@ -1,23 +1,14 @@
 #pragma once
-// Numbers as the machine languages spell them; internal to postproc.
+// Machine steps as the machine languages spell them (integers, exact decimals);
+// internal to postproc. Other numbers: core/util/format.h.
 
 #include <charconv>
 #include <cstdint>
 #include <string>
 
-namespace caustic::postproc::detail {
+#include "caustic/core/util/format.h"
 
-// Fixed with `decimals`, trailing zeros (and a bare '.') dropped: 2.50 -> "2.5".
-inline std::string shortFixed(double v, int decimals = 3) {
-    char buf[64];
-    auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
-    std::string s(buf, r.ptr);
-    if (s.find('.') != std::string::npos) {
-        while (s.back() == '0') s.pop_back();
-        if (s.back() == '.') s.pop_back();
-    }
-    return s;
-}
+namespace caustic::postproc::detail {
 
 inline void appendInt(std::string& out, std::int64_t v) {
     char buf[24];

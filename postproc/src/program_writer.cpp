@@ -22,7 +22,7 @@ using planner::Point3;
 using planner::Toolpath;
 using planner::ToolpathPass;
 
-std::string fmt(double v, int decimals = 3) { return detail::shortFixed(v, decimals); }
+std::string fmt(double v, int decimals = 3) { return trimmedFixed(v, decimals); }
 
 struct Move {
     MoveKind kind;

@@ -8,15 +8,10 @@
 #include <sstream>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 
 namespace caustic::report {
 namespace {
-
-std::string num(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.2f", v);
-    return b;
-}
 
 }  // namespace
 
@@ -155,7 +150,7 @@ std::string svgLinePlot(const LinePlot& plot) {
       << "\" font-family=\"DejaVu Sans, Arial, sans-serif\" font-size=\"12\">\n";
     s << "<rect x=\"0\" y=\"0\" width=\"" << plot.width_px << "\" height=\"" << plot.height_px << "\" fill=\"#ffffff\"/>\n";
     if (!plot.title.empty())
-        s << "<text class=\"title\" x=\"" << num(plot.width_px / 2.0) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"14\" "
+        s << "<text class=\"title\" x=\"" << fixed(plot.width_px / 2.0, 2) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"14\" "
           << "font-weight=\"bold\">" << xmlEscape(plot.title) << "</text>\n";
     const double bottom = f.top_px + f.height_px, right = f.left_px + f.width_px;
     // Grid and ticks.
@@ -168,33 +163,33 @@ std::string svgLinePlot(const LinePlot& plot) {
     for (std::size_t k = 0; k < f.x.values.size(); ++k) {
         const double v = f.x.values[k];
         const double px = f.xPx(v);
-        s << "<line x1=\"" << num(px) << "\" y1=\"" << num(f.top_px) << "\" x2=\"" << num(px) << "\" y2=\"" << num(bottom)
+        s << "<line x1=\"" << fixed(px, 2) << "\" y1=\"" << fixed(f.top_px, 2) << "\" x2=\"" << fixed(px, 2) << "\" y2=\"" << fixed(bottom, 2)
           << "\" stroke=\"#dddddd\"/>\n";
-        s << "<line x1=\"" << num(px) << "\" y1=\"" << num(bottom) << "\" x2=\"" << num(px) << "\" y2=\"" << num(bottom + 5)
+        s << "<line x1=\"" << fixed(px, 2) << "\" y1=\"" << fixed(bottom, 2) << "\" x2=\"" << fixed(px, 2) << "\" y2=\"" << fixed(bottom + 5, 2)
           << "\"/>\n";
-        s << "<text class=\"tick\" x=\"" << num(px) << "\" y=\"" << num(bottom + 18) << "\" text-anchor=\"middle\" stroke=\"none\">"
+        s << "<text class=\"tick\" x=\"" << fixed(px, 2) << "\" y=\"" << fixed(bottom + 18, 2) << "\" text-anchor=\"middle\" stroke=\"none\">"
           << xmlEscape(xl.text[k]) << "</text>\n";
     }
     s << "</g>\n<g class=\"y-axis\" stroke=\"#000000\">\n";
     for (std::size_t k = 0; k < f.y.values.size(); ++k) {
         const double v = f.y.values[k];
         const double px = f.top_px + f.height_px - (v - f.y.lo) / (f.y.hi - f.y.lo) * f.height_px;
-        s << "<line x1=\"" << num(f.left_px) << "\" y1=\"" << num(px) << "\" x2=\"" << num(right) << "\" y2=\"" << num(px)
+        s << "<line x1=\"" << fixed(f.left_px, 2) << "\" y1=\"" << fixed(px, 2) << "\" x2=\"" << fixed(right, 2) << "\" y2=\"" << fixed(px, 2)
           << "\" stroke=\"#dddddd\"/>\n";
-        s << "<line x1=\"" << num(f.left_px - 5) << "\" y1=\"" << num(px) << "\" x2=\"" << num(f.left_px) << "\" y2=\""
-          << num(px) << "\"/>\n";
+        s << "<line x1=\"" << fixed(f.left_px - 5, 2) << "\" y1=\"" << fixed(px, 2) << "\" x2=\"" << fixed(f.left_px, 2) << "\" y2=\""
+          << fixed(px, 2) << "\"/>\n";
         const std::string label = f.log_y ? formatTick(std::pow(10.0, v), std::max(0, -static_cast<int>(v)))
                                           : yl.text[k];
-        s << "<text class=\"tick\" x=\"" << num(f.left_px - 8) << "\" y=\"" << num(px + 4)
+        s << "<text class=\"tick\" x=\"" << fixed(f.left_px - 8, 2) << "\" y=\"" << fixed(px + 4, 2)
           << "\" text-anchor=\"end\" stroke=\"none\">" << xmlEscape(label) << "</text>\n";
     }
     s << "</g>\n";
-    s << "<rect x=\"" << num(f.left_px) << "\" y=\"" << num(f.top_px) << "\" width=\"" << num(f.width_px) << "\" height=\""
-      << num(f.height_px) << "\" fill=\"none\" stroke=\"#000000\"/>\n";
-    s << "<text class=\"x-label\" x=\"" << num(f.left_px + f.width_px / 2) << "\" y=\"" << num(bottom + 36)
+    s << "<rect x=\"" << fixed(f.left_px, 2) << "\" y=\"" << fixed(f.top_px, 2) << "\" width=\"" << fixed(f.width_px, 2) << "\" height=\""
+      << fixed(f.height_px, 2) << "\" fill=\"none\" stroke=\"#000000\"/>\n";
+    s << "<text class=\"x-label\" x=\"" << fixed(f.left_px + f.width_px / 2, 2) << "\" y=\"" << fixed(bottom + 36, 2)
       << "\" text-anchor=\"middle\">" << xmlEscape(titled(plot.x_label, xl.exponent)) << "</text>\n";
-    s << "<text class=\"y-label\" x=\"16\" y=\"" << num(f.top_px + f.height_px / 2) << "\" text-anchor=\"middle\" "
-      << "transform=\"rotate(-90 16 " << num(f.top_px + f.height_px / 2) << ")\">" << xmlEscape(titled(plot.y_label, yl.exponent)) << "</text>\n";
+    s << "<text class=\"y-label\" x=\"16\" y=\"" << fixed(f.top_px + f.height_px / 2, 2) << "\" text-anchor=\"middle\" "
+      << "transform=\"rotate(-90 16 " << fixed(f.top_px + f.height_px / 2, 2) << ")\">" << xmlEscape(titled(plot.y_label, yl.exponent)) << "</text>\n";
     // The data: one polyline per unbroken run of finite points.
     for (const PlotSeries& series : plot.series) {
         s << "<g class=\"series\" data-name=\"" << xmlEscape(series.name) << "\">\n";
@@ -211,13 +206,13 @@ std::string svgLinePlot(const LinePlot& plot) {
                 continue;
             }
             if (!points.empty()) points += ' ';
-            points += num(f.xPx(series.x[k])) + "," + num(f.yPx(series.y[k]));
+            points += fixed(f.xPx(series.x[k]), 2) + "," + fixed(f.yPx(series.y[k]), 2);
         }
         flush();
         if (series.markers)
             for (std::size_t k = 0; k < series.x.size(); ++k)
                 if (std::isfinite(series.x[k]) && std::isfinite(series.y[k]))
-                    s << "<circle cx=\"" << num(f.xPx(series.x[k])) << "\" cy=\"" << num(f.yPx(series.y[k]))
+                    s << "<circle cx=\"" << fixed(f.xPx(series.x[k]), 2) << "\" cy=\"" << fixed(f.yPx(series.y[k]), 2)
                       << "\" r=\"2.5\" fill=\"" << xmlEscape(series.colour) << "\"/>\n";
         s << "</g>\n";
     }
@@ -226,9 +221,9 @@ std::string svgLinePlot(const LinePlot& plot) {
         const double y = plot.height_px - 14.0;
         s << "<g class=\"legend\">\n";
         for (const PlotSeries& series : plot.series) {
-            s << "<line x1=\"" << num(x) << "\" y1=\"" << num(y - 4) << "\" x2=\"" << num(x + 20) << "\" y2=\"" << num(y - 4)
+            s << "<line x1=\"" << fixed(x, 2) << "\" y1=\"" << fixed(y - 4, 2) << "\" x2=\"" << fixed(x + 20, 2) << "\" y2=\"" << fixed(y - 4, 2)
               << "\" stroke=\"" << xmlEscape(series.colour) << "\" stroke-width=\"2\"/>\n";
-            s << "<text x=\"" << num(x + 25) << "\" y=\"" << num(y) << "\">" << xmlEscape(series.name) << "</text>\n";
+            s << "<text x=\"" << fixed(x + 25, 2) << "\" y=\"" << fixed(y, 2) << "\">" << xmlEscape(series.name) << "</text>\n";
             x += 40.0 + 7.0 * static_cast<double>(series.name.size());
         }
         s << "</g>\n";

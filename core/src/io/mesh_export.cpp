@@ -20,17 +20,12 @@
 
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 
 namespace caustic {
 namespace {
 
 using OMesh = OpenMesh::TriMesh_ArrayKernelT<>;
-
-std::string str(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-}
 
 std::string lower(std::string s) {
     for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -102,13 +97,13 @@ SurfaceMesh meshSurface(const Surface& s, const MeshOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
     checkSurface(s, "mesh");
     if (!(o.grid_mm > 0.0) || !std::isfinite(o.grid_mm))
-        throw InputError("mesh grid_mm must be a positive number of mm, got " + str(o.grid_mm));
+        throw InputError("mesh grid_mm must be a positive number of mm, got " + general(o.grid_mm));
     const double W = s.widthMm(), H = s.heightMm();
     const double cx = cellCount(W, o.grid_mm), cy = cellCount(H, o.grid_mm);
     const double wanted = 2.0 * cx * cy + 6.0 * (cx + cy);
     if (wanted > static_cast<double>(o.max_triangles) || cx > 1e8 || cy > 1e8)
-        throw InputError("mesh grid_mm " + str(o.grid_mm) + " over " + str(W) + " x " + str(H) + " mm needs " +
-                         str(wanted) + " triangles, more than the limit of " + std::to_string(o.max_triangles));
+        throw InputError("mesh grid_mm " + general(o.grid_mm) + " over " + general(W) + " x " + general(H) + " mm needs " +
+                         general(wanted) + " triangles, more than the limit of " + std::to_string(o.max_triangles));
     const int nx = static_cast<int>(cx), ny = static_cast<int>(cy);
     const double sx = W / nx, sy = H / ny, x0 = s.origin_mm.x(), y0 = s.origin_mm.y();
     const int vx = nx + 1;  // vertices per grid row

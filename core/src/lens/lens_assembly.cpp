@@ -18,6 +18,7 @@
 #include "caustic/core/util/error.h"
 #include "caustic/core/lens/gradient_integration.h"
 #include "caustic/core/lens/micropatch.h"
+#include "caustic/core/util/format.h"
 
 namespace caustic {
 namespace {
@@ -25,18 +26,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-std::string num(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-}
-
 // Facets per patch side: patch / pixel, which must be a whole number.
 int facetsPerPatch(const AssemblyOptions& o) {
     const double ratio = o.patch_mm / o.pixel_mm;
     const int n = static_cast<int>(std::lround(ratio));
     if (n < 2 || std::abs(ratio - n) > 1e-6 * ratio)
-        throw InputError("the surface pixel (" + num(o.pixel_mm) + " mm) must divide the patch (" + num(o.patch_mm) +
+        throw InputError("the surface pixel (" + general(o.pixel_mm) + " mm) must divide the patch (" + general(o.patch_mm) +
                          " mm) into at least 2 samples");
     return n;
 }
@@ -52,15 +47,15 @@ AssemblyMode parseAssemblyMode(const std::string& name) {
 }
 
 void validate(const AssemblyOptions& o) {
-    if (!(o.patch_mm > 0.0) || !std::isfinite(o.patch_mm)) throw InputError("patch size must be > 0 mm, got " + num(o.patch_mm));
-    if (!(o.pixel_mm > 0.0) || !std::isfinite(o.pixel_mm)) throw InputError("surface pixel must be > 0 mm, got " + num(o.pixel_mm));
+    if (!(o.patch_mm > 0.0) || !std::isfinite(o.patch_mm)) throw InputError("patch size must be > 0 mm, got " + general(o.patch_mm));
+    if (!(o.pixel_mm > 0.0) || !std::isfinite(o.pixel_mm)) throw InputError("surface pixel must be > 0 mm, got " + general(o.pixel_mm));
     facetsPerPatch(o);
     if (!(o.base_thickness_mm >= 0.0) || !std::isfinite(o.base_thickness_mm))
-        throw InputError("base thickness must be >= 0 mm, got " + num(o.base_thickness_mm));
+        throw InputError("base thickness must be >= 0 mm, got " + general(o.base_thickness_mm));
     if (!(o.optics.distance_mm > 0.0) || !std::isfinite(o.optics.distance_mm))
-        throw InputError("distance to the wall must be > 0 mm, got " + num(o.optics.distance_mm));
+        throw InputError("distance to the wall must be > 0 mm, got " + general(o.optics.distance_mm));
     if (!o.optics.reflective && !(o.optics.ior > 1.0))
-        throw InputError("index of refraction of a lens must be > 1, got " + num(o.optics.ior));
+        throw InputError("index of refraction of a lens must be > 1, got " + general(o.optics.ior));
     if (o.height_rounds < 0) throw InputError("height rounds must be >= 0, got " + std::to_string(o.height_rounds));
     if (o.rows < 0 || o.cols < 0 || (o.rows == 0) != (o.cols == 0))
         throw InputError("give both rows and cols of the patch grid, or neither");

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/core/util/rng.h"
 
 namespace caustic {
@@ -23,12 +24,6 @@ namespace {
 
 constexpr std::int64_t kMaxPhotons = 10'000'000'000'000;  // 1e13, a day at 100 M/s: a typo, not a job
 constexpr std::int64_t kMaxWallPixels = 100'000'000;     // each thread keeps an 8-byte copy of the wall
-
-std::string str(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-}
 
 // Four doubles: one AVX register (two SSE2 ones in the default clones). The
 // smooth surface works on 4 x 4 blocks of samples, a row at a time. Vectors go
@@ -732,8 +727,8 @@ void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& ac
 
 double sourceAngularDiameterDeg(double size_mm, double distance_mm) {
     if (!(size_mm >= 0.0) || !std::isfinite(size_mm) || !(distance_mm > 0.0) || !std::isfinite(distance_mm))
-        throw InputError("light source needs a size >= 0 and a distance > 0 in mm, got " + str(size_mm) + " and " +
-                         str(distance_mm));
+        throw InputError("light source needs a size >= 0 and a distance > 0 in mm, got " + general(size_mm) + " and " +
+                         general(distance_mm));
     return 2.0 * std::atan(0.5 * size_mm / distance_mm) * 180.0 / std::numbers::pi;
 }
 
@@ -770,7 +765,7 @@ double fresnelTransmittance(double n1, double n2, double cos_i, double cos_t) {
 
 WallGrid footprintWallGrid(const Surface& s, double pixel_mm) {
     if (!(pixel_mm > 0.0) || !std::isfinite(pixel_mm))
-        throw InputError("wall pixel must be a positive number of mm, got " + str(pixel_mm));
+        throw InputError("wall pixel must be a positive number of mm, got " + general(pixel_mm));
     auto count = [&](double length) {
         const double q = length / pixel_mm;
         const double n = std::round(q);
@@ -801,7 +796,7 @@ void checkTrace(const Surface& s, const TraceOptions& o, const double* thickest_
         throw InputError("photons must be between 1 and 1e13, got " + std::to_string(o.photons));
     const bool use_surface = std::isnan(o.distance_mm) || o.distance_mm <= 0.0;
     const double d = use_surface ? s.distance_mm : o.distance_mm;
-    if (!std::isfinite(d)) throw InputError("distance to the wall must be a finite number of mm, got " + str(d));
+    if (!std::isfinite(d)) throw InputError("distance to the wall must be a finite number of mm, got " + general(d));
     if (!s.reflective) {
         float thickest = thickest_sample ? static_cast<float>(*thickest_sample) : 0.0f;
         const auto count = static_cast<std::int64_t>(s.thickness_mm.size());
@@ -810,23 +805,23 @@ void checkTrace(const Surface& s, const TraceOptions& o, const double* thickest_
             for (std::int64_t k = 0; k < count; ++k) thickest = std::max(thickest, s.thickness_mm[k]);
         }
         if (!(d > thickest))
-            throw InputError("distance to the wall (" + str(d) + " mm) must exceed the lens's thickness (" +
-                             str(thickest) + " mm)");
+            throw InputError("distance to the wall (" + general(d) + " mm) must exceed the lens's thickness (" +
+                             general(thickest) + " mm)");
     }
     if (!(o.source_deg >= 0.0 && o.source_deg <= 30.0))
-        throw InputError("light source's angular diameter must be between 0 and 30 degrees, got " + str(o.source_deg));
+        throw InputError("light source's angular diameter must be between 0 and 30 degrees, got " + general(o.source_deg));
     if (!(o.emission_margin_mm >= 0.0) || !std::isfinite(o.emission_margin_mm))
-        throw InputError("emission margin must be a finite number of mm >= 0, got " + str(o.emission_margin_mm));
+        throw InputError("emission margin must be a finite number of mm >= 0, got " + general(o.emission_margin_mm));
     if (o.point_light) {
         if (!o.light_mm.allFinite())
-            throw InputError("point light position must be finite, got (" + str(o.light_mm.x()) + ", " +
-                             str(o.light_mm.y()) + ", " + str(o.light_mm.z()) + ") mm");
+            throw InputError("point light position must be finite, got (" + general(o.light_mm.x()) + ", " +
+                             general(o.light_mm.y()) + ", " + general(o.light_mm.z()) + ") mm");
         if (!(o.light_mm.z() > 0.0))
-            throw InputError("point light must be above the flat face (z > 0), got z = " + str(o.light_mm.z()) + " mm");
+            throw InputError("point light must be above the flat face (z > 0), got z = " + general(o.light_mm.z()) + " mm");
     }
     const WallGrid& w = o.wall;
     if (!(w.pixel_mm > 0.0) || !std::isfinite(w.pixel_mm))
-        throw InputError("wall pixel must be a positive number of mm, got " + str(w.pixel_mm));
+        throw InputError("wall pixel must be a positive number of mm, got " + general(w.pixel_mm));
     if (w.nx == 0 && w.ny == 0) return;
     if (w.nx < 1 || w.ny < 1)
         throw InputError("wall grid must have at least one pixel each way, got " + std::to_string(w.nx) + " x " +
