@@ -1,5 +1,7 @@
 #include "caustic/machine/grbl_device.h"
 
+#include "caustic/core/util/format.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/machine/streamer.h"
 
 namespace caustic::machine::detail {

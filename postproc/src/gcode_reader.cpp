@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "caustic/core/util/format.h"
 #include "caustic/postproc/program_reader.h"
 #include "reader_support.h"
 

@@ -82,7 +82,7 @@ TEST(MachineConfig, EveryShippedMachineLoadsWithItsLattice) {
     EXPECT_DOUBLE_EQ(planner::machineLattice(egx, planner::Language::Gcode).z_mm, 0.01);
     // The grbl mill: G-code at 0.001 mm, but it stands only on its 0.004 mm steps.
     const planner::Machine grbl = pipeline::readMachine(kConfigs / "machines/grbl-250.toml");
-    EXPECT_EQ(grbl.language, "gcode");
+    EXPECT_EQ(grbl.language, planner::Language::Gcode);
     EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, planner::Language::Gcode).xy_mm, 0.004);
     EXPECT_DOUBLE_EQ(planner::machineLattice(grbl, planner::Language::Gcode).z_mm, 0.004);
 }

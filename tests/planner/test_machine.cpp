@@ -67,7 +67,7 @@ TEST(Cutter, ValidateRejectsImpossibleTools) {
 
 TEST(MachineLattice, CommonMultipleOfTheProgramUnitAndTheDriveStep) {
     Machine m;
-    m.language = "gcode";
+    m.language = Language::Gcode;
     m.resolution_mm = 0.001;
     m.mechanical_step_xy_mm = 0.004;   // 250 steps/mm
     m.mechanical_step_z_mm = 0.0125;   // 80 steps/mm: 0.0125 is not a whole number of 0.001, 0.025 is
