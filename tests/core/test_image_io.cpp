@@ -139,6 +139,29 @@ TEST(ImageIo, PngRoundTrips) {
     EXPECT_EQ(dir.files(), (std::vector<std::string>{"a16.png", "a8.png", "rgb.png"}));  // no temporaries left
 }
 
+// A picture meant to print at 1:1 carries its scale in pHYs (pixels per metre,
+// unit byte 1), and still loads as the same picture; a bad scale writes nothing.
+TEST(ImageIo, Grey8CarriesItsScale) {
+    TempDir dir;
+    Image display(4, 2);
+    for (std::size_t i = 0; i < display.pixels.size(); ++i) display.pixels[i] = static_cast<float>(i) / 7.0f;
+    writePngGrey8(dir / "scaled.png", display, 10.0);  // 10 pixels per mm: 254 DPI
+    const std::string png = test::readBytes(dir / "scaled.png");
+    const std::size_t at = png.find("pHYs");
+    ASSERT_NE(at, std::string::npos);
+    const auto byte = [&](std::size_t n) { return static_cast<unsigned>(static_cast<unsigned char>(png[at + 4 + n])); };
+    const auto be32 = [&](std::size_t n) { return (byte(n) << 24) | (byte(n + 1) << 16) | (byte(n + 2) << 8) | byte(n + 3); };
+    EXPECT_EQ(be32(0), 10000u);
+    EXPECT_EQ(be32(4), 10000u);
+    EXPECT_EQ(byte(8), 1u);  // the metre
+    const Image back = loadLuminance(dir / "scaled.png");
+    for (std::size_t i = 0; i < display.pixels.size(); ++i) EXPECT_NEAR(linearToSrgb(back.pixels[i]), display.pixels[i], 0.5 / 255 + 1e-6);
+    EXPECT_EQ(encodePngGrey8(display).find("pHYs"), std::string::npos);  // no scale: no chunk
+    EXPECT_THROW(writePngGrey8(dir / "bad.png", display, -1.0), InputError);
+    EXPECT_THROW(writePngGrey8(dir / "bad.png", display, std::nan("")), InputError);
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad.png"));
+}
+
 void expectInputError(const std::filesystem::path& path, const std::string& fragment) {
     try {
         loadLuminance(path);

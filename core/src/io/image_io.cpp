@@ -222,11 +222,12 @@ void pngWrite(png_structp png, png_bytep data, png_size_t length) {
 void pngFlush(png_structp) {}
 
 bool pngWriteAll(png_structp png, png_infop info, int width, int height, int bit_depth, int color_type,
-                 png_bytepp rows) {
+                 png_bytepp rows, png_uint_32 pixels_per_metre) {
     if (setjmp(png_jmpbuf(png))) return false;
     png_set_IHDR(png, info, width, height, bit_depth, color_type, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+    if (pixels_per_metre > 0) png_set_pHYs(png, info, pixels_per_metre, pixels_per_metre, PNG_RESOLUTION_METER);
     png_write_info(png, info);
     png_write_image(png, rows);
     png_write_end(png, info);
@@ -234,7 +235,7 @@ bool pngWriteAll(png_structp png, png_infop info, int width, int height, int bit
 }
 
 std::string encodePng(int width, int height, int bit_depth, int color_type, int channels,
-                      std::vector<unsigned char>& buffer) {
+                      std::vector<unsigned char>& buffer, double pixels_per_mm = 0.0) {
     if (width <= 0 || height <= 0) throw InputError("cannot write an empty image as PNG");
     PngError err{};
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, pngOnError, pngOnWarning);
@@ -245,7 +246,8 @@ std::string encodePng(int width, int height, int bit_depth, int color_type, int 
     const std::size_t row_bytes = static_cast<std::size_t>(width) * channels * (bit_depth / 8);
     std::vector<png_bytep> rows(height);
     for (int y = 0; y < height; ++y) rows[y] = buffer.data() + y * row_bytes;
-    const bool ok = info && pngWriteAll(png, info, width, height, bit_depth, color_type, rows.data());
+    const bool ok = info && pngWriteAll(png, info, width, height, bit_depth, color_type, rows.data(),
+                                         static_cast<png_uint_32>(std::lround(std::max(0.0, pixels_per_mm) * 1000.0)));
     png_destroy_write_struct(&png, info ? &info : nullptr);
     if (!ok) throw std::runtime_error(std::string("PNG encoding failed: ") + err.message);
     return out;
@@ -268,10 +270,12 @@ Image loadLuminance(const std::filesystem::path& path, const ImageLoadOptions& o
     throw InputError(path.string() + ": not a PNG or JPEG image");
 }
 
-std::string encodePngGrey8(const Image& display) {
+std::string encodePngGrey8(const Image& display, double pixels_per_mm) {
+    if (!(pixels_per_mm >= 0.0 && pixels_per_mm <= 1e6))  // pHYs holds 32 bits of pixels per metre
+        throw InputError("a PNG's scale must be in [0, 1e6] pixels per mm, got " + std::to_string(pixels_per_mm));
     std::vector<unsigned char> buffer(display.pixels.size());
     for (std::size_t i = 0; i < buffer.size(); ++i) buffer[i] = static_cast<unsigned char>(quantise(display.pixels[i], 256));
-    return encodePng(display.width, display.height, 8, PNG_COLOR_TYPE_GRAY, 1, buffer);
+    return encodePng(display.width, display.height, 8, PNG_COLOR_TYPE_GRAY, 1, buffer, pixels_per_mm);
 }
 
 std::string encodePngGrey16(const Image& display) {
@@ -289,8 +293,8 @@ std::string encodePngRgb8(const RgbImage& image) {
     return encodePng(image.width, image.height, 8, PNG_COLOR_TYPE_RGB, 3, buffer);
 }
 
-void writePngGrey8(const std::filesystem::path& path, const Image& display) {
-    writeFileAtomically(path, encodePngGrey8(display));
+void writePngGrey8(const std::filesystem::path& path, const Image& display, double pixels_per_mm) {
+    writeFileAtomically(path, encodePngGrey8(display, pixels_per_mm));
 }
 void writePngGrey16(const std::filesystem::path& path, const Image& display) {
     writeFileAtomically(path, encodePngGrey16(display));

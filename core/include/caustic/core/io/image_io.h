@@ -23,12 +23,14 @@ struct ImageLoadOptions {
 Image loadLuminance(const std::filesystem::path& path, const ImageLoadOptions& options = {});
 
 // PNG encoders, in memory. Values are display-encoded in [0, 1] (clamped).
-std::string encodePngGrey8(const Image& display);
+// pixels_per_mm > 0 records the physical scale (pHYs, in pixels per metre), so
+// that the picture prints at 1:1; 0: none. Throws InputError outside [0, 1e6].
+std::string encodePngGrey8(const Image& display, double pixels_per_mm = 0.0);
 std::string encodePngGrey16(const Image& display);
 std::string encodePngRgb8(const RgbImage& image);
 
 // Encode and write atomically.
-void writePngGrey8(const std::filesystem::path& path, const Image& display);
+void writePngGrey8(const std::filesystem::path& path, const Image& display, double pixels_per_mm = 0.0);
 void writePngGrey16(const std::filesystem::path& path, const Image& display);
 void writePngRgb8(const std::filesystem::path& path, const RgbImage& image);
 
