@@ -224,12 +224,10 @@ RunJob loadRunJob(const fs::path& image, const std::optional<fs::path>& job_file
     j.job_file = job_file;
     j.design = loadDesignJob(job_file);
     const MillJob& mj = j.design.mill;
-    j.machine = mj.machine.empty() ? planner::Machine{} : readMachine(mj.machine);
-    j.tool = mj.tool.empty() ? planner::Tool{} : readTool(mj.tool);
-    if (mj.draft_stepover_mm) j.tool.draft.stepover_mm = *mj.draft_stepover_mm;
-    if (mj.fine_stepover_mm) j.tool.fine.stepover_mm = *mj.fine_stepover_mm;
-    planner::validate(j.tool, mj.tool.empty() ? std::string("the built-in tool") : mj.tool.string());
-    j.stock = mj.stock.empty() ? planner::Stock{} : readStock(mj.stock, j.machine);
+    MillSetup mill = readMillSetup(mj);
+    j.machine = std::move(mill.machine);
+    j.tool = std::move(mill.tool);
+    j.stock = std::move(mill.stock);
     const std::string where = job_file ? job_file->string() : std::string("the job");
     const double steps = mj.dry_run_pixel_mm / j.machine.resolution_mm;
     if (std::abs(steps - std::round(steps)) > 1e-6)

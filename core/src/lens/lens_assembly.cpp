@@ -46,6 +46,23 @@ AssemblyMode parseAssemblyMode(const std::string& name) {
     throw InputError("assembly mode must be \"patches\" or \"global\", got \"" + name + "\"");
 }
 
+MicropatchOptions micropatchOptions(const AssemblyOptions& o) {
+    MicropatchOptions po;
+    po.size_mm = o.patch_mm;
+    po.facets = facetsPerPatch(o);
+    po.distance_mm = o.optics.distance_mm;
+    po.ior = o.optics.ior;
+    po.reflective = o.optics.reflective;
+    po.truncation_sigmas = o.truncation_sigmas;
+    po.map = o.patch_map;
+    po.base_thickness_mm = o.base_thickness_mm;
+    po.light = o.optics.light;
+    po.refinements = o.patch_refinements;
+    po.moment_corrections = o.moment_corrections;
+    po.correction_photons = o.correction_photons;
+    return po;
+}
+
 void validate(const AssemblyOptions& o) {
     if (!(o.patch_mm > 0.0) || !std::isfinite(o.patch_mm)) throw InputError("patch size must be > 0 mm, got " + general(o.patch_mm));
     if (!(o.pixel_mm > 0.0) || !std::isfinite(o.pixel_mm)) throw InputError("surface pixel must be > 0 mm, got " + general(o.pixel_mm));
@@ -263,18 +280,7 @@ Assembly assembleLens(const GaussianMixture& mixture, const AssemblyOptions& o, 
     s.reflective = o.optics.reflective;
     s.base_thickness_mm = o.base_thickness_mm;
 
-    MicropatchOptions po;
-    po.size_mm = o.patch_mm;
-    po.facets = facets;
-    po.distance_mm = o.optics.distance_mm;
-    po.ior = o.optics.ior;
-    po.reflective = o.optics.reflective;
-    po.truncation_sigmas = o.truncation_sigmas;
-    po.map = o.patch_map;
-    po.light = o.optics.light;
-    po.refinements = o.patch_refinements;
-    po.moment_corrections = o.moment_corrections;
-    po.correction_photons = o.correction_photons;
+    const MicropatchOptions po = micropatchOptions(o);
     const GradientIntegrator integrator(facets, facets);
     std::atomic<int> done{0};
     std::atomic<bool> failed{false};  // read by every thread; `failure` is written once, under the lock

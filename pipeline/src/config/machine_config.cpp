@@ -121,4 +121,15 @@ planner::Stock readStock(const std::filesystem::path& path, const planner::Machi
     return s;
 }
 
+MillSetup readMillSetup(const MillJob& mj) {
+    MillSetup m;
+    m.machine = mj.machine.empty() ? planner::Machine{} : readMachine(mj.machine);
+    m.tool = mj.tool.empty() ? planner::Tool{} : readTool(mj.tool);
+    if (mj.draft_stepover_mm) m.tool.draft.stepover_mm = *mj.draft_stepover_mm;
+    if (mj.fine_stepover_mm) m.tool.fine.stepover_mm = *mj.fine_stepover_mm;
+    planner::validate(m.tool, mj.tool.empty() ? std::string("the built-in tool") : mj.tool.string());
+    m.stock = mj.stock.empty() ? planner::Stock{} : readStock(mj.stock, m.machine);
+    return m;
+}
+
 }  // namespace caustic::pipeline

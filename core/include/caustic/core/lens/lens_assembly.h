@@ -10,6 +10,7 @@
 #include "caustic/core/lens/annealing.h"
 #include "caustic/core/lens/assignment.h"
 #include "caustic/core/decomposition/gaussian_mixture.h"
+#include "caustic/core/lens/micropatch.h"
 #include "caustic/core/lens/patch_grid.h"
 #include "caustic/core/util/progress.h"
 #include "caustic/core/lens/surface.h"
@@ -54,6 +55,10 @@ struct AssemblyOptions {
 // base < 0, D <= 0, an index <= 1 for a lens, rounds < 0, a point light
 // not above the lens.
 void validate(const AssemblyOptions& options);
+
+// The micropatch design these options ask for (size, facets, optics, map,
+// refinements, corrections), on the lens's base thickness.
+MicropatchOptions micropatchOptions(const AssemblyOptions& options);
 
 struct ProxyHeights {
     std::vector<double> thickness_mm;         // T at each cell's centre

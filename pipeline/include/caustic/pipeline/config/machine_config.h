@@ -7,6 +7,7 @@
 
 #include <filesystem>
 
+#include "caustic/pipeline/config/job_config.h"
 #include "caustic/planner/cutter.h"
 #include "caustic/planner/machine.h"
 #include "caustic/planner/stock.h"
@@ -20,5 +21,14 @@ planner::Machine readMachine(const std::filesystem::path& path);
 planner::Tool readTool(const std::filesystem::path& path);
 // The stock is checked against the machine's envelope.
 planner::Stock readStock(const std::filesystem::path& path, const planner::Machine& machine);
+
+// What a job's [mill] table mills with: its machine, tool (with the job's
+// stepovers, checked) and stock files, or the built-in defaults where it names none.
+struct MillSetup {
+    planner::Machine machine;
+    planner::Tool tool;
+    planner::Stock stock;
+};
+MillSetup readMillSetup(const MillJob& mill);
 
 }  // namespace caustic::pipeline
