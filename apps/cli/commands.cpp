@@ -9,6 +9,7 @@
 #include <new>
 
 #include "caustic/core/util/error.h"
+#include "cli/coupon_command.h"
 #include "cli/decompose_command.h"
 #include "cli/design_command.h"
 #include "cli/mesh_command.h"
@@ -89,6 +90,9 @@ int run(int argc, char** argv) {
     RunCommand run_all;
     bool run_selected = false;
     addRunCommand(app, run_all, run_selected);
+    CouponCommand coupon;
+    bool coupon_selected = false;
+    addCouponCommand(app, coupon, coupon_selected);
 
     try {
         app.parse(argc, argv);
@@ -119,6 +123,7 @@ int run(int argc, char** argv) {
         if (device_sim_selected) runDeviceSim(device_sim);
         if (mesh_selected) runMesh(mesh);
         if (run_selected) runRun(run_all, !quiet);
+        if (coupon_selected) runCoupon(coupon);
         return 0;
     } catch (const InputError& e) {
         std::fprintf(stderr, "caustic: error: %s\n", oneLine(e.what()).c_str());

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 
 namespace caustic::planner {
 
@@ -31,10 +32,12 @@ ToolpathPass testCutsPass(const std::vector<TestCut>& cuts, const Tool& tool, co
 namespace {
 
 void checkGroove(const Tool& t, double depth_mm) {
-    if (t.shape != CutterShape::Cone) throw InputError("a groove measures a cone cutter's angle; '" + t.name + "' is not a cone");
-    if (!(depth_mm > 0.0)) throw InputError("a groove's depth must be > 0 mm, got " + std::to_string(depth_mm));
+    if (t.shape != CutterShape::Cone)
+        throw InputError("a groove measures a cone cutter's angle; '" + t.name + "' is not a cone");
+    if (!(depth_mm > 0.0)) throw InputError("a groove's depth must be > 0 mm, got " + trimmedFixed(depth_mm, 4));
     if (!(profileHeight(t, 0.5 * t.shank_diameter_mm) >= depth_mm))
-        throw InputError("a groove " + std::to_string(depth_mm) + " mm deep reaches above the cone of '" + t.name + "'");
+        throw InputError("a groove " + trimmedFixed(depth_mm, 4) + " mm deep reaches above the cone of '" + t.name +
+                         "'");
 }
 
 }  // namespace
@@ -47,7 +50,7 @@ double grooveWidthMm(const Tool& t, double depth_mm) {
 double coneAngleFromGrooveRad(const Tool& t, double depth_mm, double width_mm) {
     checkGroove(t, depth_mm);
     if (!(width_mm > t.tip_diameter_mm))
-        throw InputError("a groove " + std::to_string(width_mm) + " mm wide is not wider than the tip");
+        throw InputError("a groove " + trimmedFixed(width_mm, 4) + " mm wide is not wider than the tip");
     return 2.0 * std::atan(0.5 * (width_mm - t.tip_diameter_mm) / depth_mm);
 }
 

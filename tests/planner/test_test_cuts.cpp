@@ -75,7 +75,8 @@ TEST(TestCuts, GrooveWidthGivesBackTheConeAngle) {
 TEST(TestCuts, RampFloorHasOneTreadPerMechanicalStep) {
     const Tool t;
     const ToolpathPass p = testCutsPass({{"ramp", {0, 1, -0.20}, {20, 1, -0.25}}}, t, Machine{}, 0.0);
-    const NodeGrid g{.nx = 20000, .ny = 1, .pixel_mm = 0.001, .x0_mm = 0.0, .y0_mm = 1.0 - 0.0005};  // along its axis, end to end
+    const NodeGrid g{
+        .nx = 20000, .ny = 1, .pixel_mm = 0.001, .x0_mm = 0.0, .y0_mm = 1.0 - 0.0005};  // along its axis, end to end
     for (double step : {0.01, 0.0025}) {
         SweptFaceOptions o;
         o.mechanical_step_mm = step;

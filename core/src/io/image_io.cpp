@@ -13,6 +13,7 @@
 
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 
 #define STB_IMAGE_IMPLEMENTATION
 #define STB_IMAGE_STATIC
@@ -272,7 +273,7 @@ Image loadLuminance(const std::filesystem::path& path, const ImageLoadOptions& o
 
 std::string encodePngGrey8(const Image& display, double pixels_per_mm) {
     if (!(pixels_per_mm >= 0.0 && pixels_per_mm <= 1e6))  // pHYs holds 32 bits of pixels per metre
-        throw InputError("a PNG's scale must be in [0, 1e6] pixels per mm, got " + std::to_string(pixels_per_mm));
+        throw InputError("a PNG's scale must be in [0, 1e6] pixels per mm, got " + general(pixels_per_mm));
     std::vector<unsigned char> buffer(display.pixels.size());
     for (std::size_t i = 0; i < buffer.size(); ++i) buffer[i] = static_cast<unsigned char>(quantise(display.pixels[i], 256));
     return encodePng(display.width, display.height, 8, PNG_COLOR_TYPE_GRAY, 1, buffer, pixels_per_mm);

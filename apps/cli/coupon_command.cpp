@@ -1,0 +1,40 @@
+#include "cli/coupon_command.h"
+
+#include "caustic/core/util/error.h"
+#include "caustic/pipeline/config/job_config.h"
+#include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/coupon.h"
+
+namespace caustic::cli {
+
+void addCouponCommand(CLI::App& app, CouponCommand& c, bool& selected) {
+    CLI::App* sub = app.add_subcommand(
+        "coupon",
+        "A test job of about an hour that measures the cutter's cone angle and the machine's mechanical step "
+        "and throws three known spots: programs, the 1:1 wall picture, coupon.md");
+    sub->add_option("-o,--output", c.output_dir, "Directory to write the coupon into (created; or an earlier coupon's)")
+        ->required();
+    sub->add_option("--job", c.job,
+                    "Job file ([lens] optics, [mill] machine, tool, stock); default: the paper's setup");
+    sub->add_option("--photons", c.photons, "Photons for the expected wall picture (count)")
+        ->check(CLI::Range(std::int64_t{10'000}, std::int64_t{1'000'000'000}))
+        ->capture_default_str();
+    sub->callback([&selected] { selected = true; });
+}
+
+void runCoupon(const CouponCommand& c) {
+    // Everything is read and checked before anything is written.
+    const std::filesystem::path& out = c.output_dir;
+    if (std::filesystem::exists(out) &&
+        (!std::filesystem::is_directory(out) ||
+         (!std::filesystem::is_empty(out) && !std::filesystem::exists(out / "coupon.md"))))
+        throw InputError(out.string() +
+                         ": exists and is not an earlier coupon (no coupon.md); choose another directory");
+    const pipeline::DesignJob job = pipeline::loadDesignJob(c.job);
+    pipeline::CouponOptions o;
+    o.photons = c.photons;
+    const pipeline::Coupon coupon = pipeline::designCoupon(job, pipeline::readMillSetup(job.mill), o);
+    pipeline::writeCouponFiles(out, coupon);
+}
+
+}  // namespace caustic::cli
