@@ -47,6 +47,15 @@ class TempDir {
     std::filesystem::path path_;
 };
 
+// `p` in single quotes for a shell command line. Appended, not "'" + s + "'":
+// GCC 12 reports that as an overlapping memcpy at -O3 (a false -Wrestrict, GCC PR 105651).
+inline std::string quoted(const std::filesystem::path& p) {
+    std::string q = "'";
+    q += p.string();
+    q += '\'';
+    return q;
+}
+
 inline void writeBytes(const std::filesystem::path& path, const std::string& bytes) {
     std::ofstream out(path, std::ios::binary);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));

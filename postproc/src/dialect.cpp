@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <string_view>
 
 #include "caustic/core/util/error.h"
 #include "number_text.h"
@@ -11,6 +13,14 @@ namespace {
 
 using detail::appendFixed;
 using detail::appendInt;
+
+// The pieces one after the other. Appended: "G0 Z" + std::string prepends in place, which GCC 12
+// reports as an overlapping memcpy at -O3 (a false -Wrestrict, GCC PR 105651).
+std::string join(std::initializer_list<std::string_view> pieces) {
+    std::string s;
+    for (std::string_view p : pieces) s += p;
+    return s;
+}
 
 // ---- RML-1 (Roland): integer steps, commands end in ';'.
 class Rml1Dialect final : public Dialect {
@@ -44,7 +54,7 @@ class Rml1Dialect final : public Dialect {
                 {CommandKind::Spindle, spindleOff()},
                 {CommandKind::Setup, "PA"},
                 {CommandKind::Setup, pz},
-                {CommandKind::Speed, "!VZ" + trimmedFixed(speedAsWritten(rapid_z_mm_s), 1)},
+                {CommandKind::Speed, join({"!VZ", trimmedFixed(speedAsWritten(rapid_z_mm_s), 1)})},
                 {CommandKind::Rapid, "PU"}};  // up to the safe height where the tool is
     }
     std::vector<DialectCommand> end() const override { return {}; }
@@ -89,22 +99,22 @@ class Rml1Dialect final : public Dialect {
         const double vz = s.z_speed_mm_s > 0.0 ? s.z_speed_mm_s : machine.rapid_z_mm_s;
         std::vector<std::string> out;
         out.push_back("PA;");
-        out.push_back("!VZ" + speed1(std::min(vz, machine.rapid_z_mm_s)) + ";");
-        out.push_back("!PZ" + std::to_string(zs) + "," + std::to_string(zs) + ";");
+        out.push_back(speedCommand("!VZ", std::min(vz, machine.rapid_z_mm_s)));
+        out.push_back(command("!PZ", {zs, zs}));
         out.push_back("PU;");
-        out.push_back("V" + speed1(machine.rapid_xy_mm_s) + ";");
-        out.push_back("Z" + std::to_string(x) + "," + std::to_string(y) + "," + std::to_string(zs) + ";");
+        out.push_back(speedCommand("V", machine.rapid_xy_mm_s));
+        out.push_back(command("Z", {x, y, zs}));
         if (s.spindle_on) {
-            out.push_back("!RC" + std::to_string(rmlSpindleCode(machine, s.spindle_rpm)) + ";");
+            out.push_back(command("!RC", {rmlSpindleCode(machine, s.spindle_rpm)}));
             out.push_back("!MC1;");
-            out.push_back("W" + std::to_string(std::lround(r.spinup_s * 1000.0)) + ";");
+            out.push_back(command("W", {std::lround(r.spinup_s * 1000.0)}));
         }
-        out.push_back("V" + speed1(std::min(r.plunge_feed_mm_s, s.feed_mm_s > 0.0 ? s.feed_mm_s : r.plunge_feed_mm_s)) + ";");
-        out.push_back("Z" + std::to_string(x) + "," + std::to_string(y) + "," + std::to_string(z) + ";");
-        if (s.feed_mm_s > 0.0) out.push_back("V" + speed1(s.feed_mm_s) + ";");
-        if (s.xy_speed_mm_s > 0.0) out.push_back("VS" + speed1(s.xy_speed_mm_s) + ";");
-        if (s.z_speed_mm_s > 0.0) out.push_back("!VZ" + speed1(s.z_speed_mm_s) + ";");
-        out.push_back("!PZ" + std::to_string(steps(s.pen_down_z_mm)) + "," + std::to_string(steps(s.pen_up_z_mm)) + ";");
+        out.push_back(speedCommand("V", std::min(r.plunge_feed_mm_s, s.feed_mm_s > 0.0 ? s.feed_mm_s : r.plunge_feed_mm_s)));
+        out.push_back(command("Z", {x, y, z}));
+        if (s.feed_mm_s > 0.0) out.push_back(speedCommand("V", s.feed_mm_s));
+        if (s.xy_speed_mm_s > 0.0) out.push_back(speedCommand("VS", s.xy_speed_mm_s));
+        if (s.z_speed_mm_s > 0.0) out.push_back(speedCommand("!VZ", s.z_speed_mm_s));
+        out.push_back(command("!PZ", {steps(s.pen_down_z_mm), steps(s.pen_up_z_mm)}));
         if (!s.absolute) out.push_back("PR;");
         if (!s.spindle_on) out.push_back("!MC0;");
         return out;
@@ -112,14 +122,29 @@ class Rml1Dialect final : public Dialect {
 
     std::vector<std::string> raiseAndStop(double safe_z_mm) const override {
         const long zs = stepsUp(safe_z_mm);
-        return {"!PZ" + std::to_string(zs) + "," + std::to_string(zs) + ";", "PU;", "!MC0;"};
+        return {command("!PZ", {zs, zs}), "PU;", "!MC0;"};
     }
 
   private:
     long steps(double mm) const { return std::lround(mm * m_.rml_steps_per_mm); }
     long stepsUp(double mm) const { return static_cast<long>(std::ceil(mm * m_.rml_steps_per_mm - 1e-9)); }
-    // A re-entry speed: to 0.1 mm/s, at least 0.1.
-    static std::string speed1(double mm_s) { return fixed(std::max(0.1, std::round(mm_s * 10.0) / 10.0), 1); }
+    // `name` and its integer arguments, comma-separated, ending in ';' ("!PZ-40,200;"); appended (see join).
+    static std::string command(std::string_view name, std::initializer_list<long> args) {
+        std::string c(name);
+        for (const long* a = args.begin(); a != args.end(); ++a) {
+            if (a != args.begin()) c += ',';
+            appendInt(c, *a);
+        }
+        c += ';';
+        return c;
+    }
+    // A re-entry speed command: to 0.1 mm/s, at least 0.1 ("V2.5;").
+    static std::string speedCommand(std::string_view name, double mm_s) {
+        std::string c(name);
+        c += fixed(std::max(0.1, std::round(mm_s * 10.0) / 10.0), 1);
+        c += ';';
+        return c;
+    }
 };
 
 // ---- G-code (grbl dialect): decimal millimetres on the resolution's grid, one block a line.
@@ -201,7 +226,7 @@ class GcodeDialect final : public Dialect {
         appendInt(s, std::llround(rpmAsWritten(rpm)));
         s += " M3";
         out.push_back({CommandKind::Spindle, s});
-        if (spinup_s > 0.0) out.push_back({CommandKind::Dwell, "G4 P" + trimmedFixed(spinup_s, 3)});
+        if (spinup_s > 0.0) out.push_back({CommandKind::Dwell, join({"G4 P", trimmedFixed(spinup_s, 3)})});
         return out;
     }
     std::string spindleOff() const override { return "M5"; }
@@ -211,27 +236,27 @@ class GcodeDialect final : public Dialect {
         const double feed = s.feed_mm_s;
         std::vector<std::string> out;
         out.push_back("G21 G90 G94 G17");
-        out.push_back("G0 Z" + num(r.safe_z_mm));
-        if (r.moved) out.push_back("G0 X" + num(s.position_mm.x_mm) + " Y" + num(s.position_mm.y_mm));
+        out.push_back(join({"G0 Z", num(r.safe_z_mm)}));
+        if (r.moved) out.push_back(join({"G0 X", num(s.position_mm.x_mm), " Y", num(s.position_mm.y_mm)}));
         if (s.spindle_on) {
-            out.push_back("S" + num(s.spindle_rpm) + " M3");
-            out.push_back("G4 P" + num(r.spinup_s));
+            out.push_back(join({"S", num(s.spindle_rpm), " M3"}));
+            out.push_back(join({"G4 P", num(r.spinup_s)}));
         }
         const double plunge = std::min(r.plunge_feed_mm_s, feed > 0.0 ? feed : r.plunge_feed_mm_s);
-        if (r.moved) out.push_back("G1 Z" + num(s.position_mm.z_mm) + " F" + num(plunge * 60.0));
-        if (feed > 0.0 && !s.inches) out.push_back("F" + num(feed * 60.0));
+        if (r.moved) out.push_back(join({"G1 Z", num(s.position_mm.z_mm), " F", num(plunge * 60.0)}));
+        if (feed > 0.0 && !s.inches) out.push_back(join({"F", num(feed * 60.0)}));
         if (s.rapid_mode) out.push_back("G0");
         if (!s.absolute) out.push_back("G91");
         if (s.inches) {
             out.push_back("G20");
-            if (feed > 0.0) out.push_back("F" + num(feed * 60.0 / 25.4));
+            if (feed > 0.0) out.push_back(join({"F", num(feed * 60.0 / 25.4)}));
         }
         if (!s.spindle_on) out.push_back("M5");
         return out;
     }
 
     std::vector<std::string> raiseAndStop(double safe_z_mm) const override {
-        return {"$X", "G21 G90", "G0 Z" + num(safe_z_mm), "M5"};
+        return {"$X", "G21 G90", join({"G0 Z", num(safe_z_mm)}), "M5"};
     }
 
   private:

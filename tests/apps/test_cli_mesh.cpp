@@ -17,12 +17,7 @@ namespace {
 using test::runCaustic;
 using test::TempDir;
 
-std::string quoted(const std::filesystem::path& p) {
-    std::string q = "'";  // built in steps: GCC 12 warns falsely (-Wrestrict) on the one-liner
-    q += p.string();
-    q += "'";
-    return q;
-}
+using test::quoted;
 
 // A 6 x 4 mm wedge, 2 to 2.6 mm thick, in 0.05 mm pixels.
 std::filesystem::path writeWedge(const TempDir& dir) {

@@ -101,11 +101,11 @@ TEST(CliPlan, BadInputIsOneLineExitTwoNothingWritten) {
     writeBytes(dir / "fat.toml", "[tool]\nshape = \"flat\"\ntip_diameter_mm = 6\nshank_diameter_mm = 3\nflute_length_mm = 5\n");
     writeBytes(dir / "nocone.toml", "[tool]\nshape = \"cone\"\ntip_diameter_mm = 0.13\nshank_diameter_mm = 4.36\n");
     writeBytes(dir / "zero.toml", "[tool]\ncone_angle_deg = 30\n[fine]\nstepover_mm = 0\n");
-    const std::string s = "'" + (dir / "s.pfm").string() + "'";
-    const std::string out = " -o '" + (dir / "plan").string() + "'";
+    const std::string s = test::quoted(dir / "s.pfm");
+    const std::string out = std::string(" -o ").append(test::quoted(dir / "plan"));
     const std::vector<std::pair<std::string, std::string>> cases = {
         {s + " --stock '" + (dir / "tiny.toml").string() + "'", "larger than the stock"},
-        {"'" + (dir / "wide.pfm").string() + "'", "larger than the envelope"},
+        {test::quoted(dir / "wide.pfm"), "larger than the envelope"},
         {s + " --stock '" + (dir / "thin.toml").string() + "'", "deeper than the stock"},
         {s + " --tool '" + (dir / "fat.toml").string() + "'", "wider than its shank"},
         {s + " --tool '" + (dir / "nocone.toml").string() + "'", "cone_angle_deg"},
@@ -114,7 +114,7 @@ TEST(CliPlan, BadInputIsOneLineExitTwoNothingWritten) {
         {s + " --draft-stepover-mm 0", "draft.stepover_mm"},
         {s + " --axis z", "--axis"},
         {s + " --tolerance-mm 0.01", "tolerance"},
-        {"'" + (dir / "missing.pfm").string() + "'", "missing"},
+        {test::quoted(dir / "missing.pfm"), "missing"},
     };
     for (const auto& [args, expected] : cases) {
         const auto r = runCaustic("plan " + args + out, dir.path());

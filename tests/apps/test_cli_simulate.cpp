@@ -26,12 +26,7 @@ using test::TempDir;
 
 const std::string kCamera = std::string(CAUSTIC_SOURCE_DIR) + "/examples/camera.png";
 
-std::string quoted(const std::filesystem::path& p) {
-    std::string q = "'";  // built in steps: GCC 12 warns falsely (-Wrestrict) on the one-liner
-    q += p.string();
-    q += "'";
-    return q;
-}
+using test::quoted;
 
 nlohmann::json readJson(const std::filesystem::path& path) {
     std::ifstream in(path);

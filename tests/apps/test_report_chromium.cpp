@@ -18,13 +18,7 @@ using test::readBytes;
 using test::TempDir;
 using test::writeBytes;
 
-// Appended, not "'" + s + "'": GCC 12 warns falsely (-Wrestrict) on that at -O3, and CI builds with -Werror.
-std::string q(const std::filesystem::path& p) {
-    std::string quoted = "'";
-    quoted += p.string();
-    quoted += '\'';
-    return quoted;
-}
+std::string q(const std::filesystem::path& p) { return test::quoted(p); }
 
 std::ptrdiff_t count(const std::string& text, const std::string& what) {
     std::ptrdiff_t n = 0;

@@ -223,8 +223,11 @@ TEST(TwoTools, PlanSurfaceRoughsRestsAndFinishesWithFiguresPerPass) {
         EXPECT_TRUE(t.x_mm > 0.5 && t.x_mm < stock.size_x_mm - 0.5 && t.y_mm > 0.5 && t.y_mm < stock.size_y_mm - 0.5);
         for (std::size_t k = 0; k < plan.toolpath.passes.size(); ++k) {
             const double reach = k == 0 ? 3.175 / 2 : cone.shank_diameter_mm / 2;
-            for (const ToolpathMove& mv : plan.toolpath.passes[k].moves)
-                if (mv.to.z_mm < 0.0) ASSERT_GE(std::hypot(mv.to.x_mm - t.x_mm, mv.to.y_mm - t.y_mm), reach + 0.5);
+            for (const ToolpathMove& mv : plan.toolpath.passes[k].moves) {
+                if (mv.to.z_mm < 0.0) {
+                    ASSERT_GE(std::hypot(mv.to.x_mm - t.x_mm, mv.to.y_mm - t.y_mm), reach + 0.5);
+                }
+            }
         }
         if (!simulate) {
             EXPECT_TRUE(plan.figures.empty());
