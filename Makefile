@@ -23,10 +23,10 @@ FORMAT_PACKAGES := clang-format
 FIXTURE_PACKAGES := python3-skimage python3-numpy python3-scipy
 
 JOBS ?= 2
-# WERROR=ON turns warnings into errors in the Release build. Off by default, in CI too, for now:
-# GCC 12 gives false -Wrestrict warnings inside libstdc++'s string code at -O3 in several of our files,
-# which must be dealt with (rewritten or -Wno-error=restrict) and a whole -Werror build passed first.
-WERROR ?= OFF
+# Warnings are errors in the Release build (CI's too); WERROR=OFF to build past one while working.
+# GCC 12 reports "x" + std::string as an overlapping memcpy at -O3 (a false -Wrestrict, GCC PR 105651):
+# build such strings by appending (test::quoted, postproc/dialect.cpp) rather than silencing the warning.
+WERROR ?= ON
 BUILD := build/release
 ASAN_BUILD := build/asan
 CAUSTIC := $(BUILD)/apps/caustic
