@@ -17,11 +17,7 @@
 
 namespace caustic::cli {
 postproc::Language programLanguage(const std::filesystem::path& file, const std::optional<std::string>& format) {
-    if (format) {
-        if (*format == "rml") return postproc::Language::Rml1;
-        if (*format == "gcode") return postproc::Language::Gcode;
-        throw InputError("--format must be rml or gcode, got " + *format);
-    }
+    if (format) return planner::parseLanguage(*format, "--format");
     return postproc::languageOfFile(file);
 }
 
