@@ -14,6 +14,7 @@
 #include "caustic/core/lens/target.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
+#include "caustic/machine/device.h"
 #include "caustic/pipeline/plan_files.h"
 #include "caustic/planner/frame.h"
 
@@ -163,9 +164,9 @@ Coupon designCoupon(const DesignJob& job, const MillSetup& mill, const CouponOpt
     return k;
 }
 
-Image couponWallPicture(const Coupon& k, const TraceResult& t) {
+Image couponWallPicture(const Coupon& k, const TraceResult& t, double white) {
     const WallGrid& w = t.wall;
-    Image img = encodeForDisplay(t.irradiance, maxValue(t.irradiance));
+    Image img = encodeForDisplay(t.irradiance, white > 0.0 ? white : maxValue(t.irradiance));
     for (float& v : img.pixels) v = 1.0f - v;
     auto bar = [&](double x0, double y0, double x1, double y1) {  // 0.3 mm wide, black, wall coordinates
         for (int r = 0; r < img.height; ++r)
@@ -190,7 +191,54 @@ Image couponWallPicture(const Coupon& k, const TraceResult& t) {
     return viewerFromWall(img, k.surface.reflective);
 }
 
-nlohmann::json couponJson(const Coupon& k) {
+Surface couponMilledSurface(const Coupon& k, double mechanical_step_z_mm, double pixel_mm) {
+    const planner::PartPlacement& pl = k.plan.placement;
+    const planner::NodeGrid grid = planner::latticeFaceGrid(pl, pixel_mm);
+    Surface face = planner::opticsFaceShell(grid, pl, k.surface);
+    planner::SweptFaceOptions o;
+    o.mechanical_step_mm = mechanical_step_z_mm;
+    machine::milledFace(k.rml.parsed.moves, k.mill.tool, grid, o, [&](int i0, int j0, int w, int h, const double* z) {
+        planner::setFaceTile(face, pl, i0, j0, w, h, z);
+    });
+    return face;
+}
+
+std::vector<double> spotLightKept(const Coupon& k, const TraceResult& t) {
+    const WallGrid& w = t.wall;
+    double weights = 0.0;
+    for (const CouponSpot& s : k.spots) weights += s.kernel.weight;
+    std::vector<double> kept;
+    for (const CouponSpot& s : k.spots) {
+        const Eigen::Matrix2d inv = s.kernel.cov_mm2.inverse();
+        const double k2 = k.truncation_sigmas * k.truncation_sigmas;
+        double inside = 0.0;
+        for (int r = 0; r < t.irradiance.height; ++r)
+            for (int c = 0; c < t.irradiance.width; ++c) {
+                const Eigen::Vector2d d = Eigen::Vector2d(w.origin_mm.x() + (c + 0.5) * w.pixel_mm,
+                                                          w.origin_mm.y() + w.heightMm() - (r + 0.5) * w.pixel_mm) -
+                                          s.kernel.mean_mm;
+                if (d.dot(inv * d) <= k2)
+                    inside += t.irradiance.pixels[static_cast<std::size_t>(r) * t.irradiance.width + c];
+            }
+        // Irradiance times pixel area is power (mm² of flat-face irradiance 1).
+        kept.push_back(inside * w.pixel_mm * w.pixel_mm / (t.accounting.traced_power * s.kernel.weight / weights));
+    }
+    return kept;
+}
+
+CouponPrediction predictCoupon(const Coupon& k) {
+    CouponPrediction p;
+    p.unit_mm = planner::programStepMm(k.mill.machine, planner::Language::Rml1);
+    p.designed = tracePhotons(k.surface, k.trace_options);
+    p.milled_path = tracePhotons(couponMilledSurface(k, 0.0), k.trace_options);
+    p.milled_unit = tracePhotons(couponMilledSurface(k, p.unit_mm), k.trace_options);
+    p.kept_designed = spotLightKept(k, p.designed);
+    p.kept_path = spotLightKept(k, p.milled_path);
+    p.kept_unit = spotLightKept(k, p.milled_unit);
+    return p;
+}
+
+nlohmann::json couponJson(const Coupon& k, const CouponPrediction& p) {
     const planner::Tool& tool = k.mill.tool;
     const planner::TestCut &groove = cut(k, "groove"), &ramp = cut(k, "ramp");
     const WallGrid& w = k.trace_options.wall;
@@ -208,11 +256,17 @@ nlohmann::json couponJson(const Coupon& k) {
                        {"height", k.surface.heightMm()}};
     j["wall"] = {
         {"origin_mm", {w.origin_mm.x(), w.origin_mm.y()}}, {"pixel_mm", w.pixel_mm}, {"size_px", {w.nx, w.ny}}};
-    for (const CouponSpot& s : k.spots)
-        j["spots"].push_back({{"name", s.name},
-                              {"patch_centre_mm", {s.patch_centre_mm.x(), s.patch_centre_mm.y()}},
-                              {"mean_mm", {s.kernel.mean_mm.x(), s.kernel.mean_mm.y()}},
-                              {"cov_mm2", {s.kernel.cov_mm2(0, 0), s.kernel.cov_mm2(0, 1), s.kernel.cov_mm2(1, 1)}}});
+    for (std::size_t n = 0; n < k.spots.size(); ++n) {
+        const CouponSpot& s = k.spots[n];
+        j["spots"].push_back(
+            {{"name", s.name},
+             {"patch_centre_mm", {s.patch_centre_mm.x(), s.patch_centre_mm.y()}},
+             {"mean_mm", {s.kernel.mean_mm.x(), s.kernel.mean_mm.y()}},
+             {"cov_mm2", {s.kernel.cov_mm2(0, 0), s.kernel.cov_mm2(0, 1), s.kernel.cov_mm2(1, 1)}},
+             {"light_kept",
+              {{"designed", p.kept_designed[n]}, {"milled_path", p.kept_path[n]}, {"milled_unit", p.kept_unit[n]}}}});
+    }
+    j["prediction"] = {{"milled_unit_mm", p.unit_mm}, {"face_pixel_mm", 0.01}, {"photons", k.trace_options.photons}};
     j["groove"] = {{"from_mm", {groove.from_mm.x_mm, groove.from_mm.y_mm}},
                    {"to_mm", {groove.to_mm.x_mm, groove.to_mm.y_mm}},
                    {"depth_mm", -groove.from_mm.z_mm},
@@ -226,7 +280,7 @@ nlohmann::json couponJson(const Coupon& k) {
     return j;
 }
 
-std::string couponPage(const Coupon& k) {
+std::string couponPage(const Coupon& k, const CouponPrediction& p) {
     const planner::Machine& m = k.mill.machine;
     const planner::Tool& tool = k.mill.tool;
     const planner::TestCut &groove = cut(k, "groove"), &ramp = cut(k, "ramp");
@@ -278,6 +332,24 @@ std::string couponPage(const Coupon& k) {
             round ? std::string("any")
                   : fmt::format("{:.0f} deg", std::fmod(deg(std::atan2(major.y(), major.x())) + 180.0, 180.0)));
     }
+    md += fmt::format(
+        "\nThe share of each patch's light inside its spot (the kernel's {0:.0f}-sigma ellipse), traced through the "
+        "designed surface and through the face the program cuts (swept exactly, on the lattice at 0.01 mm) with a "
+        "continuous Z and with a Z that stands only on RML-1's {1:.3f} mm; `wall-as-milled-path.png` and "
+        "`wall-as-milled-unit.png` are those two walls, on the print's scale and white:\n\n"
+        "| spot | designed | cut, continuous Z | cut, Z on {1:.3f} mm |\n| --- | --- | --- | --- |\n",
+        k.truncation_sigmas, p.unit_mm);
+    for (std::size_t n = 0; n < k.spots.size(); ++n)
+        md += fmt::format("| {} | {:.2f} | {:.2f} | {:.2f} |\n", k.spots[n].name, p.kept_designed[n], p.kept_path[n],
+                          p.kept_unit[n]);
+    md +=
+        "\nThe cut loses light because today's fine pass rounds its vertices up to the 0.01 mm lattice, 0 to 15 um "
+        "above the compensated path from vertex to vertex (docs/machining.md \"Cutting on a lattice\"); a Z that "
+        "stands only on its unit leaves flat treads that throw their light straight on, a bright rectangle on the "
+        "cross. The machine file's finer step is not traced: its treads are finer than the face's 0.01 mm and a few "
+        "wavelengths tall, where rays are the wrong model. If the real spots look like `wall-as-milled-path.png`, "
+        "the model of the cut holds; like `wall-as-milled-unit.png`, the machine stands on its unit (the ramp says "
+        "the same); sharper than the first, the model is pessimistic.\n";
     md +=
         "\nWhat the spots say:\n\n"
         "- **Sharp and on the marks:** the fine pass cut the surface the simulation assumes.\n"
@@ -332,16 +404,19 @@ std::string couponPage(const Coupon& k) {
 }
 
 void writeCouponFiles(const fs::path& dir, const Coupon& k) {
-    const TraceResult t = tracePhotons(k.surface, k.trace_options);
+    const CouponPrediction p = predictCoupon(k);
     fs::create_directories(dir);
     writePostedProgram(dir / "coupon.rml", k.rml);
     writePostedProgram(dir / "coupon.nc", k.gcode);
     writeSurface(dir / "surface.pfm", k.surface);
     writePlanDirectory(dir / "plan", k.plan, k.mill.machine, k.mill.tool, k.mill.stock, k.plan_options, "surface.pfm",
                        k.surface.pixel_mm);
-    writePngGrey8(dir / "wall-1to1.png", couponWallPicture(k, t), 1.0 / k.trace_options.wall.pixel_mm);
-    writeFileAtomically(dir / "coupon.json", couponJson(k).dump(2) + "\n");
-    writeFileAtomically(dir / "coupon.md", couponPage(k));
+    const double white = maxValue(p.designed.irradiance), dpmm = 1.0 / k.trace_options.wall.pixel_mm;
+    writePngGrey8(dir / "wall-1to1.png", couponWallPicture(k, p.designed, white), dpmm);
+    writePngGrey8(dir / "wall-as-milled-path.png", couponWallPicture(k, p.milled_path, white), dpmm);
+    writePngGrey8(dir / "wall-as-milled-unit.png", couponWallPicture(k, p.milled_unit, white), dpmm);
+    writeFileAtomically(dir / "coupon.json", couponJson(k, p).dump(2) + "\n");
+    writeFileAtomically(dir / "coupon.md", couponPage(k, p));
     spdlog::info("coupon: {} patches, a groove and a ramp; about {}; wrote {}", k.spots.size(),
                  hms(k.rml.estimate.time_s), (dir / "coupon.md").string());
 }

@@ -19,7 +19,8 @@ TEST(CliCoupon, WritesProgramsPictureAndPage) {
     const auto r = runCaustic("coupon -o '" + (dir / "c").string() + "' --photons 200000", dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     for (const char* f : {"coupon.rml", "coupon.rml.json", "coupon.nc", "coupon.nc.json", "coupon.md", "coupon.json",
-                          "surface.pfm", "surface.json", "wall-1to1.png", "plan/plan.json", "plan/fine.ctp"})
+                          "surface.pfm", "surface.json", "wall-1to1.png", "wall-as-milled-path.png",
+                          "wall-as-milled-unit.png", "plan/plan.json", "plan/fine.ctp"})
         EXPECT_TRUE(std::filesystem::exists(dir / "c" / f)) << f;
     EXPECT_NE(test::readBytes(dir / "c" / "wall-1to1.png").find("pHYs"), std::string::npos);  // it prints at 1:1
     // The programs read back as `caustic estimate` reads any program.

@@ -121,14 +121,49 @@ TEST(Coupon, GrooveAndRampSayTheConeAndTheStep) {
     }
 }
 
+const pipeline::CouponPrediction& paperPrediction() {
+    static const pipeline::CouponPrediction p = [] {
+        pipeline::Coupon k = paperCoupon();
+        k.trace_options.photons = 1'000'000;
+        return pipeline::predictCoupon(k);
+    }();
+    return p;
+}
+
+// The designed patches keep their light in their spots; the face the program
+// cuts is the designed one within the pass's rounding, and tracing it sees how
+// the machine's Z moves.
+TEST(Coupon, PredictionSeesTheCutFace) {
+    const pipeline::Coupon& k = paperCoupon();
+    const pipeline::CouponPrediction& p = paperPrediction();
+    ASSERT_EQ(p.kept_designed.size(), 3u);
+    for (std::size_t n = 0; n < 3; ++n) {
+        EXPECT_GT(p.kept_designed[n], 0.95) << k.spots[n].name;
+        EXPECT_LE(p.kept_designed[n], 1.0 + 1e-9) << k.spots[n].name;
+        for (double kept : {p.kept_path[n], p.kept_unit[n]}) EXPECT_TRUE(kept >= 0.0 && kept <= 1.0 + 1e-9);
+    }
+    // The cut face on the patches: within the fine pass's one-sided rounding of the design.
+    const Surface face = pipeline::couponMilledSurface(k, 0.0025);
+    EXPECT_EQ(face.pixel_mm, 0.01);
+    const Surface unit = pipeline::couponMilledSurface(k, 0.01);
+    double most = 0.0;
+    for (int j = 0; j < face.ny; ++j)
+        for (int i = 0; i < face.nx; ++i) most = std::max(most, std::abs(double(face.at(i, j)) - unit.at(i, j)));
+    EXPECT_GT(most, 0.001);        // the steps change the face
+    EXPECT_LE(most, 0.01 + 1e-6);  // by at most a step of the coarser one
+}
+
 TEST(Coupon, PageAndFiguresSayHowToReadItBack) {
     const pipeline::Coupon& k = paperCoupon();
-    const std::string md = pipeline::couponPage(k);
-    for (const char* key : {"cone_angle_deg", "mechanical_step_z_mm", "wall-1to1.png", "254 DPI", "coupon.rml"})
+    const pipeline::CouponPrediction& p = paperPrediction();
+    const std::string md = pipeline::couponPage(k, p);
+    for (const char* key : {"cone_angle_deg", "mechanical_step_z_mm", "wall-1to1.png", "254 DPI", "coupon.rml",
+                            "wall-as-milled-unit.png"})
         EXPECT_NE(md.find(key), std::string::npos) << key;
-    const nlohmann::json j = pipeline::couponJson(k);
+    const nlohmann::json j = pipeline::couponJson(k, p);
     EXPECT_NEAR(j["groove"]["expected_width_mm"].get<double>(), 0.13 + 2 * 0.5 * std::tan(15.0 * M_PI / 180.0), 1e-9);
-    EXPECT_EQ(j["spots"].size(), 3u);
+    ASSERT_EQ(j["spots"].size(), 3u);
+    EXPECT_DOUBLE_EQ(j["spots"][1]["light_kept"]["milled_unit"].get<double>(), p.kept_unit[1]);
     EXPECT_DOUBLE_EQ(j["ramp"]["to_depth_mm"].get<double>() - j["ramp"]["from_depth_mm"].get<double>(), 0.05);
 }
 

@@ -11,6 +11,8 @@
 // Written into a directory: coupon.rml and coupon.nc (+ sidecars), surface.pfm
 // (+ .json), plan/ (the patches' plan, for `caustic dry-run --plan`),
 // wall-1to1.png (the expected wall picture, scale in its pHYs: print at 100 %),
+// wall-as-milled-path.png and wall-as-milled-unit.png (what the cut face should
+// throw with a continuous Z, or a Z that stands only on the programming unit),
 // coupon.json (the figures) and coupon.md (how to cut it and read it back into
 // the tool and machine files).
 
@@ -71,14 +73,39 @@ Coupon designCoupon(const DesignJob& job, const MillSetup& mill, const CouponOpt
 
 // The expected wall picture to print: dark where the light lands on white, ticks
 // pointing at each spot's centre from outside its support, a cross on the
-// coupon's axis and a 10 mm bar in the lower-left corner; as seen facing the wall.
-Image couponWallPicture(const Coupon& coupon, const TraceResult& trace);
+// coupon's axis and a 10 mm bar in the lower-left corner; as seen facing the
+// wall. `white`: the irradiance drawn black (0: the trace's brightest).
+Image couponWallPicture(const Coupon& coupon, const TraceResult& trace, double white = 0.0);
+
+// The face the posted RML-1 program cuts over the patches, in the optics frame:
+// its straight moves as read back, swept exactly (planner/swept_face.h: the cone
+// cutter, straight moves between commanded points, the tip's height in steps of
+// `mechanical_step_z_mm`, 0: continuous) on the machine's lattice at `pixel_mm`.
+Surface couponMilledSurface(const Coupon& coupon, double mechanical_step_z_mm, double pixel_mm = 0.01);
+
+// Per spot: the share of its patch's light that lands inside the spot's
+// designed support (its kernel's ellipse at truncation_sigmas): about 0.99 for
+// the designed surface.
+std::vector<double> spotLightKept(const Coupon& coupon, const TraceResult& trace);
+
+// What the coupon should throw, traced: the designed surface, and the face the
+// program cuts with a continuous Z (what the fine pass's path alone does) and
+// with a Z that stands only on RML-1's unit (what the ramp would show as five
+// risers). The machine file's finer step is not traced: at the patches' slopes
+// its treads (16 um for 0.0025 mm at slope 0.16) are finer than the 0.01 mm
+// face, and rays are the wrong model for steps of a few wavelengths.
+struct CouponPrediction {
+    TraceResult designed, milled_path, milled_unit;
+    double unit_mm = 0.0;
+    std::vector<double> kept_designed, kept_path, kept_unit;  // spotLightKept of each
+};
+CouponPrediction predictCoupon(const Coupon& coupon);
 
 // coupon.json's figures and coupon.md's text.
-nlohmann::json couponJson(const Coupon& coupon);
-std::string couponPage(const Coupon& coupon);
+nlohmann::json couponJson(const Coupon& coupon, const CouponPrediction& prediction);
+std::string couponPage(const Coupon& coupon, const CouponPrediction& prediction);
 
-// Traces the expected picture and writes the coupon's files into `dir` (created).
+// Traces what it should throw (predictCoupon) and writes the coupon's files into `dir` (created).
 void writeCouponFiles(const std::filesystem::path& dir, const Coupon& coupon);
 
 }  // namespace caustic::pipeline
