@@ -89,9 +89,11 @@ TEST(TestCuts, RampFloorHasOneTreadPerMechanicalStep) {
         const long risers = std::lround(0.05 / step);
         ASSERT_EQ(tread_nodes.size(), static_cast<std::size_t>(risers) + 1) << step;
         // Rounded to the nearest step, the inner treads are 20 mm / risers long, the end ones about half that.
-        for (const auto& [level, nodes] : tread_nodes)
-            if (level != tread_nodes.begin()->first && level != tread_nodes.rbegin()->first)
+        for (const auto& [level, nodes] : tread_nodes) {
+            if (level != tread_nodes.begin()->first && level != tread_nodes.rbegin()->first) {
                 EXPECT_NEAR(nodes * g.pixel_mm, 20.0 / risers, 0.01) << step << " level " << level;
+            }
+        }
     }
     const Heightmap smooth = sweptFace(segmentsOf(p), t, g);
     // The tip's flat sees the floor a tip radius ahead of it: z at x + 0.065 mm.
