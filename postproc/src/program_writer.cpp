@@ -306,7 +306,9 @@ class Writer {
                 moveTo(q, CommandKind::Rapid);
             }
             first = false;
-            if (kind != CommandKind::Rapid) spindleOn(p.spindle_rpm, where);
+            // The spindle runs before any feed and before the tip goes below the top face
+            // (a rest pass rapids down into what an earlier tool cleared).
+            if (kind != CommandKind::Rapid || m.to.z < 0) spindleOn(p.spindle_rpm, where);
             if (d_->rapidsUseSetSpeed() || kind != CommandKind::Rapid) setSpeed(speed, speedLimit(kind, m.to), at);
             moveTo(m.to, kind);
         }

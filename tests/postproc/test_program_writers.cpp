@@ -239,6 +239,26 @@ TEST_P(Writers, SpindleOnBeforeCuttingAndProgramsEndRaisedAndParked) {
         }
 }
 
+// A rest pass alone (a job's second program): its first moves rapid down into the
+// pocket the end mill cleared, below the top face. The spindle is on before that.
+TEST_P(Writers, TheSpindleRunsBeforeARapidGoesBelowTheTopFace) {
+    planner::Toolpath t = test::sampleToolpath();
+    t.passes.erase(t.passes.begin());
+    auto& moves = t.passes[0].moves;
+    ASSERT_EQ(moves.front().kind, planner::MoveKind::Rapid);
+    const planner::Point3 start = moves.front().to;
+    moves.insert(moves.begin() + 1, {planner::MoveKind::Rapid, {start.x_mm, start.y_mm, -0.5}});
+    const Program p = write(GetParam(), t, test::egxOptions());
+    const ParsedProgram parsed = parseOk(p);
+    bool below = false;
+    for (const CanonicalMove& m : parsed.moves)
+        if (m.to_mm.z_mm < 0.0) {
+            below = true;
+            EXPECT_TRUE(m.spindle_on) << "move of command " << m.command << " goes below the top with the spindle off";
+        }
+    EXPECT_TRUE(below);
+}
+
 TEST_P(Writers, RefusesCoordinatesOutsideTheEnvelope) {
     const PostOptions o = test::egxOptions();  // work frame: x in [-100, 510], y in [-100, 307], z in [-10, 32]
     auto refuses = [&](planner::Toolpath t, const std::string& what) {
