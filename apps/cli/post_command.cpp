@@ -17,6 +17,7 @@ namespace {
 struct Plan {
     planner::Toolpath toolpath;
     std::optional<planner::Stock> stock;  // as plan.json records it
+    std::optional<planner::Point3> touch_off_mm;  // where every tool sets its Z origin
 };
 
 // plan.json is written last by `caustic plan`: without it the plan is incomplete.
@@ -43,6 +44,11 @@ Plan readPlan(const std::filesystem::path& dir) {
             st.table_y_mm = table[1];
             st.table_z_mm = table[2];
             plan.stock = st;
+        }
+        if (j.contains("touch_off_mm")) {
+            const auto t = j.at("touch_off_mm").get<std::vector<double>>();
+            if (t.size() != 3) throw InputError(json_path.string() + ": touch_off_mm needs 3 numbers");
+            plan.touch_off_mm = planner::Point3{t[0], t[1], t[2]};
         }
     } catch (const nlohmann::json::exception& e) {
         throw InputError(json_path.string() + ": " + e.what());
@@ -104,10 +110,12 @@ void runPost(const PostCommand& c) {
         lang = postproc::languageOfFile(c.output);
     }
     const Plan plan = readPlan(c.plan_dir);
-    // One program cannot stop for a tool change: until post writes one program per tool, refuse.
-    if (const std::vector<planner::ToolRun> runs = planner::toolRuns(plan.toolpath); runs.size() > 1)
+    // One program cannot stop for a tool change: a plan that changes tools is a job of one program per tool.
+    const std::vector<planner::ToolRun> runs = planner::toolRuns(plan.toolpath);
+    if (runs.size() > 1 && !plan.touch_off_mm)
         throw InputError(c.plan_dir.string() + ": the plan changes tools (" + runs[0].tool + ", then " + runs[1].tool +
-                         "); posting a tool change is not supported yet");
+                         ") but plan.json names no touch-off point, an uncut point of the top face where each tool "
+                         "sets its Z origin (re-plan on a stock with room beside the part)");
     planner::Stock stock;
     if (c.stock) {
         stock = pipeline::readStock(*c.stock, machine);
@@ -120,6 +128,12 @@ void runPost(const PostCommand& c) {
     if (!plan.toolpath.machine.empty() && plan.toolpath.machine != machine.name)
         spdlog::warn("the toolpaths were planned for '{}', posting for '{}'", plan.toolpath.machine, machine.name);
 
+    if (runs.size() > 1) {
+        if (postproc::isJobPath(c.output))
+            throw InputError(c.output.string() + ": name the program (job.rml or job.nc); its job sidecar is written beside it");
+        pipeline::writePostedJob(c.output, pipeline::postJob(plan.toolpath, machine, stock, lang, *plan.touch_off_mm, c.output, c.options));
+        return;
+    }
     pipeline::writePostedProgram(c.output, pipeline::post(plan.toolpath, machine, stock, lang, c.options));
 }
 

@@ -5,6 +5,10 @@
 // The envelope comes from the machine file and the stock's place on the table
 // (plan.json's, unless --stock is given). Everything is checked before anything
 // is written; a coordinate outside the envelope or the RML-1 range writes nothing.
+// A plan that changes tools (a roughing end mill, then the engraving cutter) is
+// posted as a job: one complete program per tool, job.1.rml, job.2.rml, and the
+// job sidecar job.job.json listing them with the tool change between them
+// (postproc/job_io.h). A single-tool plan is one program, as it always was.
 
 #include <CLI/CLI.hpp>
 #include <filesystem>

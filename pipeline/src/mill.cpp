@@ -65,6 +65,41 @@ void writePostedProgram(const std::filesystem::path& path, const PostedProgram& 
     spdlog::info("total: {} ({} with the link counted)", hm(e.time_s), hm(e.link_limited_time_s));
 }
 
+PostedJob postJob(const planner::Toolpath& toolpath, const planner::Machine& machine, const planner::Stock& stock,
+                  postproc::Language lang, const planner::Point3& touch_off_mm, const std::filesystem::path& output,
+                  const PostOptions& options) {
+    PostedJob out;
+    out.job.language = lang;
+    out.job.machine = toolpath.machine.empty() ? machine.name : toolpath.machine;
+    out.job.touch_off_mm = touch_off_mm;
+    for (const planner::ToolRun& run : planner::toolRuns(toolpath)) {
+        PostedProgram p = post(planner::runToolpath(toolpath, run), machine, stock, lang, options);
+        postproc::JobProgram j;
+        j.file = postproc::jobProgramPath(output, out.programs.size()).filename().string();
+        j.tool = run.tool;
+        for (const postproc::ProgramPass& pass : p.program.passes) j.passes.push_back(pass.name);
+        j.bytes = p.program.text.size();
+        j.estimated_s = p.program.estimated_s;
+        out.job.estimated_s += j.estimated_s;
+        out.job.programs.push_back(std::move(j));
+        out.programs.push_back(std::move(p));
+    }
+    return out;
+}
+
+void writePostedJob(const std::filesystem::path& output, const PostedJob& job) {
+    for (std::size_t k = 0; k < job.programs.size(); ++k) {
+        const postproc::JobProgram& p = job.job.programs[k];
+        spdlog::info("program {} of {}: tool '{}'", k + 1, job.programs.size(), p.tool);
+        writePostedProgram(output.parent_path() / p.file, job.programs[k]);
+    }
+    const std::filesystem::path path = postproc::jobPath(output);
+    postproc::writeJobFile(path, job.job);
+    for (std::size_t k = 1; k < job.programs.size(); ++k) spdlog::info("{}", postproc::changeInstruction(job.job, k));
+    spdlog::info("wrote the job {}: {} programs, {} of machining, tool changes not counted", path.string(),
+                 job.programs.size(), hm(job.job.estimated_s));
+}
+
 nlohmann::json estimateJson(const std::filesystem::path& program, postproc::Language lang,
                             const postproc::ParsedProgram& parsed, const postproc::ProgramEstimate& e) {
     const double cap = e.link_capacity_bytes_s;

@@ -7,6 +7,7 @@
 
 #include "caustic/core/lens/surface.h"
 #include "caustic/planner/toolpath_io.h"
+#include "caustic/postproc/job_io.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
 #include "postproc/postproc_test_support.h"
@@ -20,7 +21,8 @@ using test::runCaustic;
 using test::TempDir;
 
 // A plan directory as `caustic plan` leaves it: draft.ctp, fine.ctp, plan.json.
-void writePlan(const TempDir& dir, const planner::Toolpath& t, double table_x_mm = 100.0) {
+void writePlan(const TempDir& dir, const planner::Toolpath& t, double table_x_mm = 100.0,
+               std::optional<planner::Point3> touch_off_mm = std::nullopt) {
     std::filesystem::create_directories(dir / "plan");
     nlohmann::json j;
     j["toolpaths"] = nlohmann::json::array();
@@ -31,6 +33,7 @@ void writePlan(const TempDir& dir, const planner::Toolpath& t, double table_x_mm
         j["toolpaths"].push_back(pass.name + ".ctp");
     }
     j["stock"] = {{"name", "PMMA 100 x 100 x 10"}, {"size_mm", {100.0, 100.0, 10.0}}, {"table_mm", {table_x_mm, 100.0, 0.0}}};
+    if (touch_off_mm) j["touch_off_mm"] = {touch_off_mm->x_mm, touch_off_mm->y_mm, touch_off_mm->z_mm};
     test::writeBytes(dir / "plan" / "plan.json", j.dump(2));
 }
 
@@ -59,6 +62,67 @@ TEST(CliPost, BothLanguagesRoundTripAndCarryTheirPasses) {
     r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "c.rml").string() + "' --compact", dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(test::readBytes(dir / "c.rml").find('\n'), std::string::npos);
+}
+
+// A plan that changes tools: one complete, safe program per tool, each the very
+// program a single-tool plan of its passes posts, and the job sidecar last.
+TEST(CliPost, ATwoToolPlanIsAJobOfOneSafeProgramPerTool) {
+    TempDir dir;
+    planner::Toolpath t = test::sampleToolpath();
+    t.passes[0].tool = "flat end mill 3.175 mm";
+    const planner::Point3 touch{60.0, 40.0, 0.0};
+    writePlan(dir, t, 100.0, touch);
+    for (const std::string ext : {"rml", "nc"}) {
+        const auto r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / ("job." + ext)).string() + "'", dir.path());
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        EXPECT_FALSE(std::filesystem::exists(dir / ("job." + ext)));
+        const postproc::Job job = postproc::readJobFile(dir / "job.job.json");
+        ASSERT_EQ(job.programs.size(), 2u);
+        EXPECT_EQ(job.language, postproc::languageOfFile("job." + ext));
+        EXPECT_EQ(job.touch_off_mm, touch);
+        EXPECT_EQ(job.programs[0].file, "job.1." + ext);
+        EXPECT_EQ(job.programs[1].file, "job.2." + ext);
+        EXPECT_EQ(job.programs[0].tool, "flat end mill 3.175 mm");
+        EXPECT_EQ(job.programs[1].tool, "C2-171-010K");
+        EXPECT_EQ(job.programs[0].passes, std::vector<std::string>{"draft"});
+        EXPECT_EQ(job.programs[1].passes, std::vector<std::string>{"fine"});
+        EXPECT_NEAR(job.estimated_s, job.programs[0].estimated_s + job.programs[1].estimated_s, 1e-9);
+        const std::string before = postproc::changeInstruction(job, 1);
+        EXPECT_NE(before.find("X 60.000 Y 40.000"), std::string::npos) << before;
+        EXPECT_NE(before.find("put in 'C2-171-010K'"), std::string::npos) << before;
+        EXPECT_EQ(postproc::jobOfProgram(dir / ("job.2." + ext)), dir / "job.job.json");
+        for (std::size_t k = 0; k < 2; ++k) {
+            const std::filesystem::path prog = dir / job.programs[k].file;
+            postproc::ParsedProgram parsed = postproc::readProgramFile(prog, job.language);
+            ASSERT_TRUE(parsed.errors.empty());
+            ASSERT_TRUE(postproc::readProgramMetadata(prog, parsed.program));
+            EXPECT_EQ(parsed.program.tool, job.programs[k].tool);
+            ASSERT_EQ(parsed.program.passes.size(), 1u);
+            EXPECT_EQ(parsed.program.passes[0].name, job.programs[k].passes[0]);
+            EXPECT_EQ(parsed.program.text.size(), job.programs[k].bytes);
+            // Spindle on below the safe height, ends raised, spindle off, parked.
+            test::expectSafe(parsed.moves, parsed.final_state, t.passes[k].safe_z_mm, t.park_mm, 0.01);
+            // The same bytes as a single-tool plan of this program's passes, cut by its tool.
+            TempDir one;
+            planner::Toolpath single = t;
+            single.tool = job.programs[k].tool;
+            single.passes = {t.passes[k]};
+            single.passes[0].tool.clear();
+            writePlan(one, single);
+            const auto r1 = runCaustic("post '" + (one / "plan").string() + "' -o '" + (one / ("p." + ext)).string() + "'", one.path());
+            ASSERT_EQ(r1.exit_code, 0) << r1.err;
+            EXPECT_EQ(test::readBytes(prog), test::readBytes(one / ("p." + ext))) << prog;
+        }
+    }
+    // Without a touch-off point the change cannot be made safely: refused, nothing written.
+    TempDir bare;
+    writePlan(bare, t);
+    const auto r = runCaustic("post '" + (bare / "plan").string() + "' -o '" + (bare / "job.rml").string() + "'", bare.path());
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("no touch-off point"), std::string::npos) << r.err;
+    EXPECT_EQ(test::countLines(r.err), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(bare / "job.1.rml"));
+    EXPECT_FALSE(std::filesystem::exists(bare / "job.job.json"));
 }
 
 TEST(CliPost, RefusesWhatLeavesTheEnvelopeAndWritesNothing) {

@@ -10,6 +10,7 @@
 #include "caustic/planner/plan.h"
 #include "caustic/planner/stock.h"
 #include "caustic/planner/toolpath.h"
+#include "caustic/postproc/job_io.h"
 #include "caustic/postproc/program.h"
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_reader.h"
@@ -38,6 +39,22 @@ PostedProgram post(const planner::Toolpath& toolpath, const planner::Machine& ma
 
 // Writes the program and its sidecar (postproc/program_io.h) and logs what they hold.
 void writePostedProgram(const std::filesystem::path& path, const PostedProgram& posted);
+
+// A toolpath that changes tools, posted as one program per tool (planner::toolRuns),
+// each a complete program of its own (spindle on before it cuts, ends raised with the
+// spindle off, parked) checked as `post` checks one; `output` names them
+// (postproc/job_io.h: job.rml -> job.1.rml, job.2.rml, job.job.json). The operator
+// sets every tool's Z origin at `touch_off_mm`.
+struct PostedJob {
+    std::vector<PostedProgram> programs;
+    postproc::Job job;
+};
+PostedJob postJob(const planner::Toolpath& toolpath, const planner::Machine& machine, const planner::Stock& stock,
+                  postproc::Language language, const planner::Point3& touch_off_mm, const std::filesystem::path& output,
+                  const PostOptions& options = {});
+
+// Writes the programs (and their sidecars), then the job sidecar last.
+void writePostedJob(const std::filesystem::path& output, const PostedJob& job);
 
 // `caustic estimate --json`'s figures: per pass and in total, with the link's capacity.
 nlohmann::json estimateJson(const std::filesystem::path& program, postproc::Language language,
