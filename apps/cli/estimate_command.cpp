@@ -9,6 +9,7 @@
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
+#include "caustic/postproc/job_io.h"
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
@@ -23,7 +24,7 @@ postproc::Language programLanguage(const std::filesystem::path& file, const std:
 
 void addEstimateCommand(CLI::App& app, EstimateCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("estimate", "Time, distance and link rate of a program, per pass");
-    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code), with its sidecar PROGRAM.json if any")
+    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code), with its sidecar PROGRAM.json if any; or a job (job.job.json or job.1.rml)")
         ->required();
     sub->add_option("--machine", c.machine, "Machine file (default: the EGX-600, configs/machines/egx-600.toml)");
     sub->add_option("--format", c.format, "Program language: rml or gcode (default: from the extension)");
@@ -31,19 +32,20 @@ void addEstimateCommand(CLI::App& app, EstimateCommand& c, bool& selected) {
     sub->callback([&selected] { selected = true; });
 }
 
-void runEstimate(const EstimateCommand& c) {
-    const planner::Machine machine = c.machine ? pipeline::readMachine(*c.machine) : planner::Machine{};
-    const postproc::Language lang = programLanguage(c.program, c.format);
+namespace {
+
+// One program's table on stdout (and its warnings); returns its figures as JSON.
+nlohmann::json estimateOne(const std::filesystem::path& program, postproc::Language lang, const planner::Machine& machine) {
     postproc::ReadOptions ro;
     ro.machine = machine;
-    postproc::ParsedProgram parsed = postproc::readProgramFile(c.program, lang, ro);
-    const bool sidecar = postproc::readProgramMetadata(c.program, parsed.program);
-    if (!sidecar) spdlog::info("{}: no sidecar ({}): the whole program is one pass", c.program.string(),
-                               postproc::metadataPath(c.program).filename().string());
+    postproc::ParsedProgram parsed = postproc::readProgramFile(program, lang, ro);
+    const bool sidecar = postproc::readProgramMetadata(program, parsed.program);
+    if (!sidecar) spdlog::info("{}: no sidecar ({}): the whole program is one pass", program.string(),
+                               postproc::metadataPath(program).filename().string());
     const postproc::ProgramEstimate e = postproc::estimateProgram(parsed, machine);
 
     const double cap = e.link_capacity_bytes_s;
-    std::printf("%s: %s, %zu bytes, %zu commands%s\n", c.program.string().c_str(),
+    std::printf("%s: %s, %zu bytes, %zu commands%s\n", program.string().c_str(),
                 lang == postproc::Language::Rml1 ? "RML-1" : "G-code", parsed.program.text.size(),
                 parsed.program.commands.size(),
                 parsed.program.machine.empty() ? ""
@@ -62,8 +64,48 @@ void runEstimate(const EstimateCommand& c) {
             spdlog::warn("pass '{}': needs {:.0f} B/s on average and {:.0f} B/s at its peak at its feed, but the link "
                          "carries {:.0f} B/s: the mill waits for the cable ({} instead of {})",
                          p.name, p.link_bytes_s, p.peak_link_bytes_s, cap, hms(p.link_limited_time_s), hms(p.time_s));
+    return pipeline::estimateJson(program, lang, parsed, e);
+}
 
-    if (c.json) writeFileAtomically(*c.json, pipeline::estimateJson(c.program, lang, parsed, e).dump(2) + "\n");
+}  // namespace
+
+void runEstimate(const EstimateCommand& c) {
+    const planner::Machine machine = c.machine ? pipeline::readMachine(*c.machine) : planner::Machine{};
+    const std::optional<postproc::JobFiles> job = postproc::jobOf(c.program);
+    if (!job) {
+        const nlohmann::json j = estimateOne(c.program, programLanguage(c.program, c.format), machine);
+        if (c.json) writeFileAtomically(*c.json, j.dump(2) + "\n");
+        return;
+    }
+    // A job: each program in order, the tool changes between them (the operator's, not timed), the sum.
+    const postproc::Language lang = job->job.language;
+    if (c.format && programLanguage(c.program, c.format) != lang)
+        throw InputError("--format " + *c.format + " but the job " + job->path.string() + " is " + std::string(planner::toString(lang)));
+    nlohmann::json out;
+    out["job"] = job->path.string();
+    out["language"] = planner::toString(lang);
+    out["programs"] = nlohmann::json::array();
+    out["tool_changes"] = nlohmann::json::array();
+    double time_s = 0.0, link_limited_s = 0.0;
+    for (std::size_t k = 0; k < job->programs.size(); ++k) {
+        if (k > 0) {
+            const std::string step = postproc::changeInstruction(job->job, k);
+            std::printf("-- %s (the operator's step, not timed)\n", step.c_str());
+            out["tool_changes"].push_back({{"before_program", k + 1}, {"operator", step}});
+        }
+        std::printf("== program %zu of %zu: %s\n", k + 1, job->programs.size(), job->job.programs[k].tool.c_str());
+        nlohmann::json j = estimateOne(job->programs[k], lang, machine);
+        j["tool"] = job->job.programs[k].tool;
+        time_s += j["time_s"].get<double>();
+        link_limited_s += j["link_limited_time_s"].get<double>();
+        out["programs"].push_back(j);
+    }
+    std::printf("job: %zu programs, %s of machining (%s with the link counted), %zu tool change%s not counted\n",
+                job->programs.size(), hms(time_s).c_str(), hms(link_limited_s).c_str(), job->programs.size() - 1,
+                job->programs.size() == 2 ? "" : "s");
+    out["time_s"] = time_s;
+    out["link_limited_time_s"] = link_limited_s;
+    if (c.json) writeFileAtomically(*c.json, out.dump(2) + "\n");
 }
 
 }  // namespace caustic::cli

@@ -3,6 +3,8 @@
 // a program runs, pass by pass (from its sidecar, PROGRAM.json, when there is
 // one), the distance it travels and cuts, and the link rate it needs at the
 // machine's baud rate, with a warning for every pass the link cannot keep up with.
+// A job (job.job.json, or its first program): each program in order, the tool
+// changes between them named as the operator's steps (not timed), and the sum.
 
 #include <CLI/CLI.hpp>
 #include <filesystem>

@@ -2,7 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -21,6 +27,7 @@
 #include "caustic/machine/termios_transport.h"
 #include "caustic/planner/frame.h"
 #include "caustic/planner/machine.h"
+#include "caustic/postproc/job_io.h"
 #include "caustic/postproc/post_options.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
@@ -33,10 +40,14 @@ namespace caustic::cli {
 namespace {
 
 std::atomic<int> g_control{0};
+std::atomic<int> g_confirmations{0};  // SIGUSR2s since the last tool-change prompt
 
 extern "C" void onSignal(int sig) {
     if (sig == SIGUSR1) g_control.store(static_cast<int>(machine::StreamControl::pause));
-    else if (sig == SIGUSR2) g_control.store(static_cast<int>(machine::StreamControl::run));
+    else if (sig == SIGUSR2) {
+        g_control.store(static_cast<int>(machine::StreamControl::run));
+        g_confirmations.fetch_add(1);  // at a tool change: the operator's confirmation
+    }
     else if (g_control.exchange(static_cast<int>(machine::StreamControl::abort)) == static_cast<int>(machine::StreamControl::abort)) {
         // A second Ctrl-C while the safe stop runs: the operator wants out now.
         std::signal(sig, SIG_DFL);
@@ -137,12 +148,16 @@ PlanFrame readPlanFrame(const std::filesystem::path& dir, const std::optional<st
 
 void addSendCommand(CLI::App& app, SendCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("send", "Stream a program to the mill (or to the simulator), with a journal to resume from");
-    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code; the sidecar PROGRAM.json names the language if any)")->required();
+    sub->add_option("PROGRAM", c.program,
+                    "Program (.rml RML-1, .nc G-code; the sidecar PROGRAM.json names the language if any), or a job of "
+                    "one program per tool (job.job.json, or its first program job.1.rml): the programs in order, "
+                    "stopping for each tool change")
+        ->required();
     CLI::Option* port = sub->add_option("--port", c.port, "Serial port (/dev/ttyUSB0) or pseudo-terminal (/dev/pts/N)");
     CLI::Option* sim = sub->add_flag("--simulate", c.simulate, "Send to the in-process simulator (Roland for RML-1, grbl for G-code)");
     port->excludes(sim);
     sub->add_option("--journal", c.journal, "Journal file: what the device confirmed (append-only)");
-    sub->add_flag("--resume", c.resume, "Resume from the journal's first unconfirmed command");
+    sub->add_flag("--resume", c.resume, "Resume from the journal's first unconfirmed command (a job: in the program it was in)");
     sub->add_option("--baud", c.baud, "Baud rate (default 9600 for RML-1, 115200 for G-code)");
     sub->add_option("--flow", c.flow, "Flow control: rtscts, dtrdsr, xonxoff or none (default rtscts for RML-1, none for G-code)");
     sub->add_option("--grbl-mode", c.grbl_mode, "G-code streaming: char-count (default) or send-response");
@@ -156,10 +171,13 @@ void addSendCommand(CLI::App& app, SendCommand& c, bool& selected) {
 
 void addDryRunCommand(CLI::App& app, DryRunCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("dry-run", "Run a program on the simulated mill: the as-milled stock and the simulated time");
-    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code)")->required();
+    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code), or a job (job.job.json or job.1.rml): its programs in order")->required();
     sub->add_option("-o,--output", c.output, "As-milled stock (PFM, machine-frame z in mm; JSON sidecar beside it); with --plan the as-milled Surface")->required();
     sub->add_option("--machine", c.machine, "Machine file (default: the built-in Roland EGX-600)");
-    sub->add_option("--tool", c.tool, "Tool file (default: the built-in C2-171-010K, 30 degree cone: unverified)");
+    sub->add_option("--tool", c.tools,
+                    "Tool file (default: the built-in C2-171-010K, 30 degree cone: unverified); a job: one for each of "
+                    "its tools, found by the name the job gives it")
+        ->allow_extra_args(false);
     sub->add_option("--stock", c.stock, "Stock file (default: the built-in 100 x 100 x 10 mm PMMA)");
     sub->add_option("--pixel-mm", c.pixel_mm, "Heightmap pitch (mm, default 0.05; with --plan the design's)");
     sub->add_option("--plan", c.plan, "Plan directory (plan.json): write the as-milled face as an optics-frame Surface for `caustic simulate`");
@@ -189,10 +207,139 @@ void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& c, bool& selected) {
     sub->callback([&selected] { selected = true; });
 }
 
+namespace {
+
+// The program's journal: a fresh one, or (--resume) the one it resumes from, with
+// o.resume_from set; the re-entry is checked before anything is opened.
+std::unique_ptr<machine::Journal> openProgramJournal(const std::filesystem::path& path, bool resume,
+                                                     const std::filesystem::path& program_path,
+                                                     const postproc::ParsedProgram& program, const planner::Machine& m,
+                                                     const postproc::ReadOptions& read, machine::StreamOptions& o) {
+    const std::uint64_t hash = machine::programHash(program.program.text);
+    const std::size_t n = program.program.commands.size();
+    std::error_code ec;
+    const bool exists = std::filesystem::exists(path, ec) && std::filesystem::file_size(path, ec) > 0;
+    if (resume) {
+        if (!exists) throw InputError(path.string() + ": no journal to resume from");
+        const machine::JournalState s = machine::readJournal(path);
+        if (s.program_hash != hash || s.commands != n)
+            throw InputError(path.string() + ": the journal is of another program (or the program changed)");
+        if (s.finished) throw InputError(path.string() + ": the job already finished");
+        const machine::ResumePoint at = machine::resumePoint(program, s, static_cast<std::size_t>(m.rml_buffer_bytes));
+        o.resume_from = at.from;
+        if (at.start_over)
+            spdlog::warn("{}: the mill did not confirm what ran, and among what may have to run again is a command that "
+                         "may not be repeated: the job starts over from its first command ({} commands, {} bytes, run "
+                         "again at most)",
+                         path.string(), at.repeat_commands, at.repeat_bytes);
+        else if (at.unconfirmed)
+            spdlog::warn("{}: the mill did not confirm what ran: resuming at command {}, {} commands ({} bytes, at most "
+                         "rml_buffer_bytes = {} of the machine file behind the last one sent, and the one running) "
+                         "may run again, absolute moves along the same path",
+                         path.string(), at.from + 1, at.repeat_commands, at.repeat_bytes, m.rml_buffer_bytes);
+        // Check the re-entry before anything is opened.
+        if (at.from > 0) machine::reentryCommands(program, at.from, m, read, o);
+    } else if (exists) {
+        throw InputError(path.string() + ": a journal exists; resume with --resume, or remove it to start over");
+    }
+    return std::make_unique<machine::Journal>(path, hash, n, program_path.string());
+}
+
+// What send and dry-run take: one program, or the programs of a job, in order.
+struct SendTarget {
+    std::vector<std::filesystem::path> programs;
+    std::optional<postproc::Job> job;
+    std::filesystem::path job_path;
+};
+
+SendTarget sendTarget(const std::filesystem::path& given) {
+    SendTarget t;
+    std::optional<postproc::JobFiles> f = postproc::jobOf(given);
+    if (!f) {
+        t.programs.push_back(given);
+        return t;
+    }
+    if (!postproc::isJobPath(given))
+        spdlog::info("{} is the first program of the job {}: taking the whole job", given.string(), f->path.string());
+    t.programs = std::move(f->programs);
+    t.job = std::move(f->job);
+    t.job_path = std::move(f->path);
+    return t;
+}
+
+// Reads what the operator typed (stdin, not blocking); false once stdin is closed.
+bool readTyped(std::string& buffer) {
+    pollfd p{0, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) return true;
+    char chunk[256];
+    const ssize_t n = ::read(0, chunk, sizeof chunk);
+    if (n <= 0) return n < 0 && (errno == EINTR || errno == EAGAIN);
+    buffer.append(chunk, static_cast<std::size_t>(n));
+    return true;
+}
+
+// Whether a typed line names the point `t` as printed (3 decimals): "60.000 40.000" or "60,40".
+bool namesPoint(const std::string& line, const planner::Point3& t) {
+    std::string s = line;
+    for (char& ch : s)
+        if (ch == ',') ch = ' ';
+    double x = 0.0, y = 0.0;
+    char rest = 0;
+    if (std::sscanf(s.c_str(), " %lf %lf %c", &x, &y, &rest) != 2) return false;
+    return std::abs(x - t.x_mm) <= 0.0006 && std::abs(y - t.y_mm) <= 0.0006;
+}
+
+// Before program k of a job: the operator's step, named with its tool and the touch-off
+// point, and their confirmation (the point typed back, or SIGUSR2). Returns how it came.
+std::string waitForTool(const postproc::Job& job, std::size_t k) {
+    const postproc::JobProgram& p = job.programs[k];
+    const planner::Point3& t = job.touch_off_mm;
+    const std::string point = fixed(t.x_mm, 3) + " " + fixed(t.y_mm, 3);
+    const std::string step =
+        k == 0 ? "before program 1 of " + std::to_string(job.programs.size()) + " (" + p.file + "): put in '" + p.tool +
+                     "'; set the Z origin with its tip on the uncut top face at X " + fixed(t.x_mm, 3) + " Y " +
+                     fixed(t.y_mm, 3) + " mm (work frame, from the stock's lower-left corner): every tool of this job is set there"
+               : postproc::changeInstruction(job, k);
+    std::fprintf(stderr,
+                 "\n*** operator: %s.\n*** The spindle is off and the tool raised. When it is done, type the touch-off point "
+                 "\"%s\" and Enter (or send SIGUSR2 to pid %d).\n",
+                 step.c_str(), point.c_str(), static_cast<int>(::getpid()));
+    std::fflush(stderr);
+    // What was typed before the prompt does not count.
+    if (::isatty(0)) ::tcflush(0, TCIFLUSH);
+    g_confirmations.store(0);
+    std::string typed;
+    bool open = true;
+    for (;;) {
+        if (g_control.load() == static_cast<int>(machine::StreamControl::abort))
+            throw machine::JobError("stopped at the tool change before program " + std::to_string(k + 1) +
+                                    " (nothing of it sent): resume with --resume");
+        if (g_confirmations.load() > 0) return "signal";
+        if (open) {
+            open = readTyped(typed);
+        } else {
+            ::usleep(100000);
+        }
+        for (std::size_t eol; (eol = typed.find('\n')) != std::string::npos;) {
+            const std::string line = typed.substr(0, eol);
+            typed.erase(0, eol + 1);
+            if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+            if (namesPoint(line, t)) return "typed";
+            std::fprintf(stderr, "*** '%s' is not the touch-off point: set the Z origin at X %s Y %s, then type \"%s\"\n",
+                         line.c_str(), fixed(t.x_mm, 3).c_str(), fixed(t.y_mm, 3).c_str(), point.c_str());
+            std::fflush(stderr);
+        }
+    }
+}
+
+}  // namespace
+
 void runSend(const SendCommand& c, bool show_progress, const std::string& command_line) {
     if (!c.port && !c.simulate) throw InputError("send: give --port P or --simulate");
     if (c.resume && !c.journal) throw InputError("send: --resume needs --journal F");
-    const bool gcode = programLanguage(c.program) == postproc::Language::Gcode;
+    const SendTarget target = sendTarget(c.program);
+    const bool gcode = target.job ? target.job->language == postproc::Language::Gcode
+                                  : programLanguage(c.program) == postproc::Language::Gcode;
     machine::SerialSettings settings;
     settings.baud = c.baud.value_or(gcode ? 115200 : 9600);
     settings.flow = machine::parseFlowControl(c.flow.value_or(gcode ? "none" : "rtscts"));
@@ -210,41 +357,62 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     const planner::Stock stock = c.stock ? pipeline::readStock(*c.stock, m) : planner::Stock{};
     postproc::ReadOptions read;
     read.machine = m;
-    const postproc::ParsedProgram program = loadProgram(c.program, read);
-    const std::size_t n = program.program.commands.size();
-    if (!program.errors.empty()) throw InputError("send: the program has errors: " + program.errors.front().describe());
-    machine::checkSpindleOnWhileCutting(program);
+    // Every program is read and checked before anything is opened.
+    std::vector<postproc::ParsedProgram> programs;
+    std::vector<std::uint64_t> hashes;
+    for (std::size_t k = 0; k < target.programs.size(); ++k) {
+        const std::filesystem::path& path = target.programs[k];
+        postproc::ParsedProgram program = loadProgram(path, read);
+        if (!program.errors.empty()) throw InputError("send: the program has errors: " + program.errors.front().describe());
+        if (target.job) {
+            if (program.program.language != target.job->language)
+                throw InputError(path.string() + ": not in the job's language (" + std::string(planner::toString(target.job->language)) + ")");
+            if (program.program.text.size() != target.job->programs[k].bytes)
+                throw InputError(path.string() + ": " + std::to_string(program.program.text.size()) + " bytes, but the job " +
+                                 target.job_path.string() + " lists " + std::to_string(target.job->programs[k].bytes) +
+                                 " (edited since it was posted?)");
+        }
+        machine::checkSpindleOnWhileCutting(program);
+        hashes.push_back(machine::programHash(program.program.text));
+        programs.push_back(std::move(program));
+    }
 
-    std::optional<machine::Journal> journal;
-    const std::uint64_t hash = machine::programHash(program.program.text);
-    if (c.journal) {
+    // Where the job is: the first program to send and whether its tool is confirmed.
+    std::unique_ptr<machine::JobJournal> job_journal;
+    std::size_t first = 0;
+    std::unique_ptr<machine::Journal> journal;  // of the program being sent
+    if (c.journal && target.job) {
         std::error_code ec;
         const bool exists = std::filesystem::exists(*c.journal, ec) && std::filesystem::file_size(*c.journal, ec) > 0;
+        const std::uint64_t job_hash = machine::jobHash(hashes);
         if (c.resume) {
             if (!exists) throw InputError(c.journal->string() + ": no journal to resume from");
-            const machine::JournalState s = machine::readJournal(*c.journal);
-            if (s.program_hash != hash || s.commands != n)
-                throw InputError(c.journal->string() + ": the journal is of another program (or the program changed)");
-            if (s.finished) throw InputError(c.journal->string() + ": the job already finished");
-            const machine::ResumePoint at = machine::resumePoint(program, s, static_cast<std::size_t>(m.rml_buffer_bytes));
-            o.resume_from = at.from;
-            if (at.start_over)
-                spdlog::warn("{}: the mill did not confirm what ran, and among what may have to run again is a command that "
-                             "may not be repeated: the job starts over from its first command ({} commands, {} bytes, run "
-                             "again at most)",
-                             c.journal->string(), at.repeat_commands, at.repeat_bytes);
-            else if (at.unconfirmed)
-                spdlog::warn("{}: the mill did not confirm what ran: resuming at command {}, {} commands ({} bytes, at most "
-                             "rml_buffer_bytes = {} of the machine file behind the last one sent, and the one running) "
-                             "may run again, absolute moves along the same path",
-                             c.journal->string(), at.from + 1, at.repeat_commands, at.repeat_bytes, m.rml_buffer_bytes);
-            // Check the re-entry before anything is opened.
-            if (at.from > 0) machine::reentryCommands(program, at.from, m, read, o);
-        } else if (exists) {
-            throw InputError(c.journal->string() + ": a journal exists; resume with --resume, or remove it to start over");
+            const machine::JobJournalState s = machine::readJobJournal(*c.journal);
+            if (s.job_hash != job_hash || s.programs != programs.size())
+                throw InputError(c.journal->string() + ": the journal is of another job (or its programs changed)");
+            if (s.finished == s.programs) throw InputError(c.journal->string() + ": the job already finished");
+            first = s.finished;
+        } else {
+            if (exists) throw InputError(c.journal->string() + ": a journal exists; resume with --resume, or remove it to start over");
+            for (std::size_t k = 0; k < programs.size(); ++k)
+                if (std::filesystem::exists(machine::programJournalPath(*c.journal, k), ec))
+                    throw InputError(machine::programJournalPath(*c.journal, k).string() +
+                                     ": a program's journal exists; resume with --resume, or remove it to start over");
         }
-        journal.emplace(*c.journal, hash, n, c.program.string());
-        o.journal = &*journal;
+        job_journal = std::make_unique<machine::JobJournal>(*c.journal, job_hash, programs.size(), target.job_path.string());
+        // Resuming in a program whose tool was confirmed: its own journal says where (it may not have begun).
+        const std::filesystem::path pj = machine::programJournalPath(*c.journal, first);
+        const bool begun = std::filesystem::exists(pj, ec) && std::filesystem::file_size(pj, ec) > 0;
+        if (c.resume && begun && job_journal->state().confirmed > first) {
+            if (machine::readJournal(pj).finished) {
+                job_journal->finished(first);  // it finished; the job journal had not said so yet
+                ++first;
+            } else {
+                journal = openProgramJournal(pj, true, target.programs[first], programs[first], m, read, o);
+            }
+        }
+    } else if (c.journal) {
+        journal = openProgramJournal(*c.journal, c.resume, c.program, programs.front(), m, read, o);
     }
 
     std::unique_ptr<machine::Device> device;
@@ -267,55 +435,137 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     std::signal(SIGUSR1, onSignal);
     std::signal(SIGUSR2, onSignal);
     o.control = &g_control;
-    ProgressBar bar(show_progress);
-    o.progress = [&](const machine::StreamProgress& p) {
-        bar.update(p.paused ? "paused" : "send", p.total ? static_cast<double>(p.done) / p.total : 1.0,
-                   std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s));
-    };
-    spdlog::info("{}: {} commands, {} bytes to {}{}{}", c.program.string(), n, program.program.text.size(), link->name(),
-                 gcode ? " (grbl, " + machine::toString(grbl_mode) + ")" : "", o.resume_from ? ", resuming at command " + std::to_string(o.resume_from + 1) : "");
-    machine::StreamResult r;
-    try {
-        r = machine::streamProgram(program, *link, m, read, o);
-    } catch (...) {
+    struct RestoreSignals {
+        ~RestoreSignals() {
+            std::signal(SIGINT, SIG_DFL);
+            std::signal(SIGTERM, SIG_DFL);
+        }
+    } restore;
+    for (std::size_t k = first; k < programs.size(); ++k) {
+        const postproc::ParsedProgram& program = programs[k];
+        const std::filesystem::path& path = target.programs[k];
+        if (target.job) {
+            if (!job_journal || job_journal->state().confirmed <= k) {
+                const std::string how = waitForTool(*target.job, k);
+                spdlog::info("program {}: the operator confirmed '{}' set at the touch-off point ({})", k + 1,
+                             target.job->programs[k].tool, how);
+                if (job_journal) job_journal->confirmed(k, how);
+            }
+            if (job_journal && !journal) {
+                o.resume_from = 0;
+                journal = openProgramJournal(machine::programJournalPath(*c.journal, k), false, path, program, m, read, o);
+            }
+        }
+        o.journal = journal.get();
+        const std::size_t n = program.program.commands.size();
+        ProgressBar bar(show_progress);
+        o.progress = [&](const machine::StreamProgress& p) {
+            bar.update(p.paused ? "paused" : "send", p.total ? static_cast<double>(p.done) / p.total : 1.0,
+                       std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s));
+        };
+        spdlog::info("{}: {} commands, {} bytes to {}{}{}", path.string(), n, program.program.text.size(), link->name(),
+                     gcode ? " (grbl, " + machine::toString(grbl_mode) + ")" : "",
+                     o.resume_from ? ", resuming at command " + std::to_string(o.resume_from + 1) : "");
+        machine::StreamResult r;
+        try {
+            r = machine::streamProgram(program, *link, m, read, o);
+        } catch (...) {
+            bar.finish();
+            throw;
+        }
         bar.finish();
-        std::signal(SIGINT, SIG_DFL);
-        std::signal(SIGTERM, SIG_DFL);
-        throw;
+        journal.reset();
+        if (job_journal) job_journal->finished(k);
+        o.resume_from = 0;
+        spdlog::info("done: {} commands in {} ({} bytes{})", r.done, hms(r.elapsed_s), r.bytes_sent,
+                     r.reentry.empty() ? "" : ", after " + std::to_string(r.reentry.size()) + " re-entry commands");
     }
-    bar.finish();
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-    spdlog::info("done: {} commands in {} ({} bytes{})", r.done, hms(r.elapsed_s), r.bytes_sent,
-                 r.reentry.empty() ? "" : ", after " + std::to_string(r.reentry.size()) + " re-entry commands");
+    if (target.job) spdlog::info("the job {} is done: {} programs", target.job_path.string(), programs.size());
 }
+
+namespace {
+
+// The tool that cuts a job's program: the one of --tool's files (or the built-in
+// cutter) named as the job names it.
+planner::Tool toolNamed(const std::string& name, const std::vector<planner::Tool>& given, const std::string& program) {
+    for (const planner::Tool& t : given)
+        if (t.name == name) return t;
+    if (planner::Tool{}.name == name) return planner::Tool{};
+    throw InputError(program + " is cut with '" + name + "': give its tool file with --tool (one for each tool of the job)");
+}
+
+}  // namespace
 
 void runDryRun(const DryRunCommand& c, bool show_progress) {
     if (c.output.extension() != ".pfm") throw InputError(c.output.string() + ": the as-milled stock is written as PFM; name it *.pfm");
     if (!(c.pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(c.pixel_mm));
     const planner::Machine m = loadMachine(c.machine);
-    const planner::Tool tool = c.tool ? pipeline::readTool(*c.tool) : planner::Tool{};
+    std::vector<planner::Tool> given;
+    for (const std::filesystem::path& t : c.tools) given.push_back(pipeline::readTool(t));
     std::optional<PlanFrame> frame;
     if (c.plan) frame = readPlanFrame(*c.plan, c.design, m);
     const planner::Stock stock = c.stock ? pipeline::readStock(*c.stock, m) : frame ? frame->stock : planner::Stock{};
     postproc::ReadOptions read;
     read.machine = m;
-    const postproc::ParsedProgram program = loadProgram(c.program, read);
-    ProgressBar bar(show_progress);
-    const pipeline::DryRunOutcome d = pipeline::dryRun(program, m, tool, stock, c.pixel_mm, bar.sink());
+    // A job: its programs in order, each with its tool, the stock carried from one to the next.
+    const SendTarget target = sendTarget(c.program);
+    if (!target.job && given.size() > 1) throw InputError("dry-run: one --tool for a program (several are for a job)");
+    std::vector<postproc::ParsedProgram> programs;
+    std::vector<planner::Tool> tools;
+    for (std::size_t k = 0; k < target.programs.size(); ++k) {
+        programs.push_back(loadProgram(target.programs[k], read));
+        tools.push_back(target.job ? toolNamed(target.job->programs[k].tool, given, target.programs[k].string())
+                                   : given.empty() ? planner::Tool{} : given.front());
+    }
+    std::vector<pipeline::DryRunOutcome> runs;
+    for (std::size_t k = 0; k < programs.size(); ++k) {
+        ProgressBar bar(show_progress);
+        runs.push_back(pipeline::dryRun(programs[k], m, tools[k], stock, c.pixel_mm, bar.sink(), k ? &runs.back().milled : nullptr));
+    }
+    const pipeline::DryRunOutcome& d = runs.back();
     const planner::Heightmap& milled = d.milled;
+    std::size_t commands = 0, moves = 0;
+    double simulated_s = 0.0, machine_s = 0.0, removed_mm3 = 0.0;
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+        commands += programs[k].program.commands.size();
+        moves += runs[k].moves.size();
+        simulated_s += runs[k].simulated_time_s;
+        machine_s += runs[k].machine_time_s;
+        removed_mm3 += runs[k].removed_mm3;
+    }
     nlohmann::json j;
     j["program"] = c.program.string();
     j.update(pipeline::dryRunJson(d));
+    if (target.job) {
+        // The job's figures in all (the tool changes are the operator's, not timed), and each program's.
+        j["program"] = target.job_path.string();
+        j["tool"] = nlohmann::json::array();
+        j["programs"] = nlohmann::json::array();
+        for (std::size_t k = 0; k < runs.size(); ++k) {
+            nlohmann::json e = pipeline::dryRunJson(runs[k]);
+            for (const char* key : {"frame", "pixel_mm", "origin_mm", "stock"}) e.erase(key);
+            e["program"] = target.programs[k].string();
+            j["programs"].push_back(e);
+            j["tool"].push_back(runs[k].tool);
+        }
+        j["commands"] = commands;
+        j["moves"] = moves;
+        j["simulated_time_s"] = simulated_s;
+        j["machine_time_s"] = machine_s;
+        j["removed_mm3"] = removed_mm3;
+        j["tool_changes"] = runs.size() - 1;
+    }
     std::filesystem::path sidecar = c.output;
     sidecar.replace_extension(".json");
+    const std::string what = target.job ? std::to_string(runs.size()) + " programs, " : "";
     if (frame) {
         // The as-milled face back in the optics frame, on the design's grid: a Surface
         // that `caustic simulate` reads. The dry run's own figures go beside it.
         const Surface& design = frame->design;
-        const planner::Heightmap start(design.nx, design.ny, design.pixel_mm, frame->placement.machine_x0_mm,
-                                       frame->placement.machine_y0_mm, 0.0);
-        const Surface surface = planner::opticsSurface(machine::milledStock(start, d.moves, tool), frame->placement, design);
+        planner::Heightmap face(design.nx, design.ny, design.pixel_mm, frame->placement.machine_x0_mm,
+                                frame->placement.machine_y0_mm, 0.0);
+        for (std::size_t k = 0; k < runs.size(); ++k) face = machine::milledStock(face, runs[k].moves, tools[k]);
+        const Surface surface = planner::opticsSurface(face, frame->placement, design);
         std::filesystem::path report = c.output;
         report.replace_extension(".dry-run.json");
         j["frame"] = "optics";
@@ -325,9 +575,9 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
         j["pixel_mm"] = design.pixel_mm;
         writeSurface(c.output, surface);
         writeFileAtomically(report, j.dump(2) + "\n");
-        spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote the as-milled "
+        spdlog::info("dry-run: {}{} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote the as-milled "
                      "surface {} (optics frame) and {}",
-                     program.program.commands.size(), d.moves.size(), hms(d.simulated_time_s), d.removed_mm3, c.output.string(), report.string());
+                     what, commands, moves, hms(simulated_s), removed_mm3, c.output.string(), report.string());
         return;
     }
     FloatMap map;
@@ -337,8 +587,8 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     const std::string pfm = encodePfm(map);
     writeFileAtomically(c.output, pfm);
     writeFileAtomically(sidecar, j.dump(2) + "\n");
-    spdlog::info("dry-run: {} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}",
-                 program.program.commands.size(), d.moves.size(), hms(d.simulated_time_s), d.removed_mm3, c.output.string(), sidecar.string());
+    spdlog::info("dry-run: {}{} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}", what,
+                 commands, moves, hms(simulated_s), removed_mm3, c.output.string(), sidecar.string());
 }
 
 void runDeviceSim(const DeviceSimCommand& c) {

@@ -1,6 +1,14 @@
 #pragma once
 // `caustic send PROGRAM (--port P | --simulate)`: stream a program to the mill
-// (machine/streamer.h), with a journal to resume from; `caustic dry-run
+// (machine/streamer.h), with a journal to resume from. Given a job of one program
+// per tool (job.job.json, or its first program job.1.rml; postproc/job_io.h) it
+// streams the programs in order: before each, with the spindle off and the tool
+// parked (every program ends so), it prints the operator's step naming the tool
+// and the touch-off point, and waits until the operator types that point back
+// ("60.000 40.000") or sends SIGUSR2; the job's journal (--journal J, with each
+// program's own at J.1, J.2; machine/journal.h) records the confirmations and the
+// programs finished, so --resume goes on in the right program and never enters
+// one whose tool was not confirmed. `caustic dry-run
 // PROGRAM -o milled.pfm`: the same program on the simulated mill, writing the
 // as-milled stock and the simulated time; and the hidden `caustic device-sim`,
 // a simulated mill on a pseudo-terminal for tests of the byte path.
@@ -9,6 +17,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -40,7 +49,7 @@ struct DryRunCommand {
     std::filesystem::path program;
     std::filesystem::path output;                  // milled.pfm (machine-frame z, mm) + milled.json
     std::optional<std::filesystem::path> machine;
-    std::optional<std::filesystem::path> tool;     // default: the built-in C2-171-010K
+    std::vector<std::filesystem::path> tools;      // default: the built-in C2-171-010K; a job: one a tool, by name
     std::optional<std::filesystem::path> stock;    // default: the built-in 100 x 100 x 10 PMMA
     double pixel_mm = 0.05;
     std::optional<std::filesystem::path> plan;     // PLANDIR: write the as-milled face as an optics-frame Surface

@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
+#include <cstdio>
 #include <cstring>
 #include <optional>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "caustic/core/util/error.h"
 
@@ -35,47 +37,89 @@ std::optional<std::uint64_t> decimal(std::string_view t) {
     return v;
 }
 
+// 16 hex digits, or nothing.
+std::optional<std::uint64_t> hex64(std::string_view t) {
+    std::uint64_t h = 0;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), h, 16);
+    if (t.size() != 16 || r.ec != std::errc() || r.ptr != t.data() + t.size()) return std::nullopt;
+    return h;
+}
+
+// The whole lines of a journal after its header (a torn last line, a power cut
+// mid-write, is dropped), each as its key and the rest: line(key, rest, bare,
+// bad), `bare` when the key stands alone, bad(why) the InputError naming the line.
+template <class Line>
+void forEachLine(std::string_view text, std::string_view header, const std::string& name, const char* what, Line&& line) {
+    if (text.substr(0, header.size()) != header) throw InputError(name + ": not a caustic " + what);
+    text = text.substr(0, text.find_last_of('\n') + 1);
+    std::size_t line_no = 1;
+    for (std::size_t at = header.size(); at < text.size();) {
+        const std::size_t eol = text.find('\n', at);
+        const std::string_view l = text.substr(at, eol - at);
+        at = eol + 1;
+        ++line_no;
+        const auto bad = [&](const std::string& why) {
+            return InputError(name + ": line " + std::to_string(line_no) + ": " + why);
+        };
+        const std::size_t sp = l.find(' ');
+        line(l.substr(0, sp), sp == std::string_view::npos ? std::string_view() : l.substr(sp + 1), sp == std::string_view::npos, bad);
+    }
+}
+
+// Appends all of `line` to `fd` (retrying on EINTR).
+void appendAll(int fd, const std::string& line, const std::filesystem::path& path) {
+    std::size_t off = 0;
+    while (off < line.size()) {
+        const ssize_t n = ::write(fd, line.data() + off, line.size() - off);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            throw std::runtime_error(path.string() + ": cannot append to the journal: " + std::strerror(errno));
+        }
+        off += static_cast<std::size_t>(n);
+    }
+}
+
+// A journal file's text (a regular file of at most 256 MB); throws InputError naming it.
+std::string readJournalText(const std::filesystem::path& path) {
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(st)) throw InputError(path.string() + ": cannot read the journal (no such file)");
+    if (!std::filesystem::is_regular_file(st)) throw InputError(path.string() + ": the journal is not a regular file");
+    if (std::filesystem::file_size(path, ec) > (256u << 20)) throw InputError(path.string() + ": too large for a journal");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path.string() + ": cannot read the journal");
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::string hex16(std::uint64_t v) {
+    char hex[32];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(v));
+    return hex;
+}
+
 }  // namespace
 
 JournalState parseJournal(std::string_view text, const std::string& name) {
-    constexpr std::string_view kHeader = "caustic-journal 1\n";
-    if (text.substr(0, kHeader.size()) != kHeader) throw InputError(name + ": not a caustic journal");
-    // Only whole lines count: a torn last line (a power cut mid-write) is dropped.
-    text = text.substr(0, text.find_last_of('\n') + 1);
     JournalState s;
     bool have_program = false;
-    std::size_t line_no = 1;
-    for (std::size_t at = kHeader.size(); at < text.size();) {
-        const std::size_t eol = text.find('\n', at);
-        const std::string_view line = text.substr(at, eol - at);
-        at = eol + 1;
-        ++line_no;
-        auto bad = [&](const std::string& why) {
-            return InputError(name + ": line " + std::to_string(line_no) + ": " + why);
-        };
-        const std::size_t sp = line.find(' ');
-        const std::string_view key = line.substr(0, sp);
-        const std::string_view rest = sp == std::string_view::npos ? std::string_view() : line.substr(sp + 1);
+    forEachLine(text, "caustic-journal 1\n", name, "journal", [&](std::string_view key, std::string_view rest, bool bare, const auto& bad) {
         if (key == "program") {
             if (have_program) throw bad("a second program line");
             const std::size_t sp2 = rest.find(' ');
-            const std::string_view hex = rest.substr(0, sp2);
-            std::uint64_t h = 0;
-            const auto r = std::from_chars(hex.data(), hex.data() + hex.size(), h, 16);
-            if (hex.size() != 16 || r.ec != std::errc() || r.ptr != hex.data() + hex.size())
-                throw bad("the program's hash must be 16 hex digits");
+            const std::optional<std::uint64_t> h = hex64(rest.substr(0, sp2));
+            if (!h) throw bad("the program's hash must be 16 hex digits");
             const std::string_view after = sp2 == std::string_view::npos ? std::string_view() : rest.substr(sp2 + 1);
             const std::optional<std::uint64_t> n = decimal(after.substr(0, after.find(' ')));
             if (!n || *n > kMaxJournalCommands) throw bad("the program's command count is not a count");
-            s.program_hash = h;
+            s.program_hash = *h;
             s.commands = static_cast<std::size_t>(*n);
             have_program = true;
-            continue;
+            return;
         }
-        if (key == "finished" && rest.empty() && sp == std::string_view::npos) {
+        if (key == "finished" && bare) {
             if (!have_program) throw bad("'finished' before the program line");
             s.finished = true;
-            continue;
+            return;
         }
         if (key != "done" && key != "sent" && key != "resume") throw bad("not a journal line");
         if (!have_program) throw bad("'" + std::string(key) + "' before the program line");
@@ -91,22 +135,12 @@ JournalState parseJournal(std::string_view text, const std::string& name) {
             s.resumed_at = v;
             s.sent = 0;  // `sent` is per session
         }
-    }
+    });
     if (!have_program) throw InputError(name + ": the journal has no program line");
     return s;
 }
 
-JournalState readJournal(const std::filesystem::path& path) {
-    std::error_code ec;
-    const auto st = std::filesystem::status(path, ec);
-    if (ec || !std::filesystem::exists(st)) throw InputError(path.string() + ": cannot read the journal (no such file)");
-    if (!std::filesystem::is_regular_file(st)) throw InputError(path.string() + ": the journal is not a regular file");
-    if (std::filesystem::file_size(path, ec) > (256u << 20)) throw InputError(path.string() + ": too large for a journal");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path.string() + ": cannot read the journal");
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    return parseJournal(text, path.string());
-}
+JournalState readJournal(const std::filesystem::path& path) { return parseJournal(readJournalText(path), path.string()); }
 
 Journal::Journal(const std::filesystem::path& path, std::uint64_t hash, std::size_t commands,
                  const std::string& program_name, double flush_interval_s)
@@ -123,10 +157,8 @@ Journal::Journal(const std::filesystem::path& path, std::uint64_t hash, std::siz
     fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd_ < 0) throw InputError(path.string() + ": cannot write the journal (" + std::strerror(errno) + ")");
     if (fresh) {
-        char hex[32];
-        std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash));
         append("caustic-journal 1\n");
-        append("program " + std::string(hex) + " " + std::to_string(commands) + " " + program_name + "\n");
+        append("program " + hex16(hash) + " " + std::to_string(commands) + " " + program_name + "\n");
         flush();
     }
 }
@@ -138,15 +170,7 @@ Journal::~Journal() {
 }
 
 void Journal::append(const std::string& line) {
-    std::size_t off = 0;
-    while (off < line.size()) {
-        const ssize_t n = ::write(fd_, line.data() + off, line.size() - off);
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            throw std::runtime_error(path_.string() + ": cannot append to the journal: " + std::strerror(errno));
-        }
-        off += static_cast<std::size_t>(n);
-    }
+    appendAll(fd_, line, path_);
     dirty_ = true;
 }
 
@@ -185,6 +209,101 @@ void Journal::resumed(std::size_t at) {
 void Journal::finished() {
     append("finished\n");
     flush();
+}
+
+// ---- The job's journal.
+
+std::uint64_t jobHash(const std::vector<std::uint64_t>& program_hashes) {
+    std::string text;
+    for (std::uint64_t h : program_hashes) text += hex16(h) + "\n";
+    return programHash(text);
+}
+
+std::filesystem::path programJournalPath(const std::filesystem::path& job_journal, std::size_t k) {
+    std::filesystem::path p = job_journal;
+    p += ".";
+    p += std::to_string(k + 1);
+    return p;
+}
+
+JobJournalState parseJobJournal(std::string_view text, const std::string& name) {
+    JobJournalState s;
+    bool have_job = false;
+    forEachLine(text, "caustic-job-journal 1\n", name, "job journal", [&](std::string_view key, std::string_view rest, bool, const auto& bad) {
+        const std::size_t sp2 = rest.find(' ');
+        const std::string_view first = rest.substr(0, sp2);
+        const std::string_view after = sp2 == std::string_view::npos ? std::string_view() : rest.substr(sp2 + 1);
+        if (key == "job") {
+            if (have_job) throw bad("a second job line");
+            const std::optional<std::uint64_t> h = hex64(first);
+            if (!h) throw bad("the job's hash must be 16 hex digits");
+            const std::optional<std::uint64_t> n = decimal(after.substr(0, after.find(' ')));
+            if (!n || *n < 1 || *n > 1000) throw bad("the job's program count is not a count");
+            s.job_hash = *h;
+            s.programs = static_cast<std::size_t>(*n);
+            have_job = true;
+            return;
+        }
+        if (key != "confirmed" && key != "finished") throw bad("not a job journal line");
+        if (!have_job) throw bad(std::string(key) + " before the job line");
+        const std::optional<std::uint64_t> k = decimal(first);
+        if (!k || *k < 1 || *k > s.programs) throw bad(std::string(key) + " needs a program number from 1 to " + std::to_string(s.programs));
+        if (key == "confirmed") {
+            if (after != "typed" && after != "signal") throw bad("confirmed needs 'typed' or 'signal'");
+            if (*k != s.finished + 1 || s.confirmed != s.finished)
+                throw bad("program " + std::to_string(*k) + " confirmed out of order");
+            s.confirmed = static_cast<std::size_t>(*k);
+        } else {
+            if (sp2 != std::string_view::npos) throw bad("finished takes a program number alone");
+            if (*k != s.confirmed || s.finished + 1 != *k)
+                throw bad("program " + std::to_string(*k) + " finished before its tool was confirmed");
+            s.finished = static_cast<std::size_t>(*k);
+        }
+    });
+    if (!have_job) throw InputError(name + ": the job journal has no job line");
+    return s;
+}
+
+JobJournalState readJobJournal(const std::filesystem::path& path) {
+    return parseJobJournal(readJournalText(path), path.string());
+}
+
+JobJournal::JobJournal(const std::filesystem::path& path, std::uint64_t job_hash, std::size_t programs,
+                       const std::string& job_name)
+    : path_(path) {
+    std::error_code ec;
+    const bool fresh = !std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0;
+    if (!fresh) {
+        state_ = readJobJournal(path);
+        if (state_.job_hash != job_hash || state_.programs != programs)
+            throw InputError(path.string() + ": the journal is of another job (or its programs changed)");
+    }
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw InputError(path.string() + ": cannot write the journal (" + std::strerror(errno) + ")");
+    if (fresh) {
+        state_.job_hash = job_hash;
+        state_.programs = programs;
+        append("caustic-job-journal 1\njob " + hex16(job_hash) + " " + std::to_string(programs) + " " + job_name + "\n");
+    }
+}
+
+JobJournal::~JobJournal() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+void JobJournal::append(const std::string& line) {
+    appendAll(fd_, line, path_);
+    ::fdatasync(fd_);
+}
+
+void JobJournal::confirmed(std::size_t k, std::string_view how) {
+    append("confirmed " + std::to_string(k + 1) + " " + std::string(how) + "\n");
+    state_.confirmed = k + 1;
+}
+
+void JobJournal::finished(std::size_t k) {
+    append("finished " + std::to_string(k + 1) + "\n");
+    state_.finished = k + 1;
 }
 
 }  // namespace caustic::machine

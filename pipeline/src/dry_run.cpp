@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "caustic/core/util/error.h"
@@ -36,7 +37,8 @@ std::unique_ptr<machine::Device> simulatedMill(postproc::Language language, cons
 }  // namespace
 
 DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Machine& m, const planner::Tool& tool,
-                     const planner::Stock& stock, double pixel_mm, const ProgressSink& progress) {
+                     const planner::Stock& stock, double pixel_mm, const ProgressSink& progress,
+                     const planner::Heightmap* from) {
     if (!(pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(pixel_mm));
     postproc::ReadOptions read;
     read.machine = m;
@@ -56,7 +58,9 @@ DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Mach
     const auto& executed = device->executed();
 
     DryRunOutcome out;
-    const planner::Heightmap start(nx, ny, pixel_mm, 0.0, 0.0, 0.0);
+    const planner::Heightmap uncut(nx, ny, pixel_mm, 0.0, 0.0, 0.0);
+    if (from && !from->sameGrid(uncut)) throw std::logic_error("dryRun: the earlier program's stock is on another grid");
+    const planner::Heightmap& start = from ? *from : uncut;
     out.milled = machine::milledStock(start, device->moves(), tool);
     out.moves = device->moves();
     out.pixel_mm = pixel_mm;
@@ -66,7 +70,8 @@ DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Mach
     out.commands = program.program.commands.size();
     out.simulated_time_s = r.elapsed_s;
     out.machine_time_s = executed.empty() ? 0.0 : executed.back().end_s - executed.front().start_s;
-    for (double z : out.milled.z_mm) out.removed_mm3 += (0.0 - z) * pixel_mm * pixel_mm;
+    for (std::size_t k = 0; k < out.milled.z_mm.size(); ++k)
+        out.removed_mm3 += (start.z_mm[k] - out.milled.z_mm[k]) * pixel_mm * pixel_mm;
     out.overflow_bytes = device->overflowBytes();
     out.peak_buffer_bytes = device->peakBufferBytes();
     return out;

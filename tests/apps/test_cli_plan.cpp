@@ -1,11 +1,14 @@
-// `caustic plan`: the plan directory, and bad input (one line on stderr, exit 2, nothing written).
+// `caustic plan`: the plan directory, a two-tool plan posted, estimated and dry-run as
+// a job, and bad input (one line on stderr, exit 2, nothing written).
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/lens/surface.h"
+#include "caustic/planner/machine.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/pipeline/plan_files.h"
 #include "test_support.h"
@@ -66,7 +69,7 @@ TEST(CliPlan, WritesBothPassesThePlanAndThePreviews) {
     EXPECT_EQ(t.passes[1].moves.size(), j["passes"][1]["moves"].get<std::size_t>());
 }
 
-TEST(CliPlan, ARoughingToolRoughsThenTheCutterRestsAndFinishesAndPostRefusesTheToolChange) {
+TEST(CliPlan, ARoughingToolRoughsThenTheCutterRestsAndFinishesAndPostsAJob) {
     TempDir dir;
     writeSurface(dir / "s.pfm", dimple());
     const auto r = runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " +
@@ -87,9 +90,84 @@ TEST(CliPlan, ARoughingToolRoughsThenTheCutterRestsAndFinishesAndPostRefusesTheT
     ASSERT_EQ(t.passes.size(), 3u);
     EXPECT_EQ(planner::toolRuns(t).size(), 2u);
     const auto post = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "job.rml").string() + "'", dir.path());
-    EXPECT_EQ(post.exit_code, 2);
-    EXPECT_NE(post.err.find("changes tools"), std::string::npos) << post.err;
+    ASSERT_EQ(post.exit_code, 0) << post.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "job.rml"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "job.1.rml"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "job.2.rml"));
+    const nlohmann::json job = nlohmann::json::parse(test::readBytes(dir / "job.job.json"));
+    EXPECT_EQ(job["programs"][0]["passes"], (nlohmann::json{"rough"}));
+    EXPECT_EQ(job["programs"][1]["passes"], (nlohmann::json{"rest", "fine"}));
+    EXPECT_EQ(job["touch_off_mm"], j["touch_off_mm"]);
+}
+
+// The two-tool job the whole way: estimate it (each program, the change as the
+// operator's step, the sum), dry-run it with each program's tool; its as-milled
+// face against the single-tool job's, where both cut the same fine pass.
+TEST(CliTwoToolJob, DryRunsToTheSingleToolFaceWithinAStepAndEstimatesEachProgram) {
+    TempDir dir;
+    writeSurface(dir / "s.pfm", dimple());
+    const std::string plan = "plan '" + (dir / "s.pfm").string() + "' --stock " + kConfigs + "/stock/pmma-50x50x8.toml";
+    const std::string flat = kConfigs + "/tools/flat-3.175mm.toml";
+    auto r = runCaustic(plan + " -o '" + (dir / "p1").string() + "'", dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = runCaustic(plan + " -o '" + (dir / "p2").string() + "' --rough-tool " + flat, dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    // Both cut the same fine pass.
+    EXPECT_EQ(planner::readToolpath(dir / "p1" / "fine.ctp").passes.at(0).moves,
+              planner::readToolpath(dir / "p2" / "fine.ctp").passes.at(0).moves);
+    r = runCaustic("-q post '" + (dir / "p1").string() + "' -o '" + (dir / "one.rml").string() + "'", dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = runCaustic("-q post '" + (dir / "p2").string() + "' -o '" + (dir / "two.rml").string() + "'", dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string job = (dir / "two.job.json").string();
+
+    // estimate: each program, the change as the operator's step, the sum.
+    r = runCaustic("-q estimate '" + job + "' --json '" + (dir / "e.json").string() + "'", dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json e = nlohmann::json::parse(test::readBytes(dir / "e.json"));
+    ASSERT_EQ(e["programs"].size(), 2u);
+    EXPECT_EQ(e["programs"][0]["tool"], "flat end mill 3.175 mm");
+    const auto names = [](const nlohmann::json& passes) {
+        std::vector<std::string> out;
+        for (const auto& p : passes)
+            if (p["name"] != "(outside passes)") out.push_back(p["name"].get<std::string>());
+        return out;
+    };
+    EXPECT_EQ(names(e["programs"][0]["passes"]), (std::vector<std::string>{"rough"}));
+    EXPECT_EQ(names(e["programs"][1]["passes"]), (std::vector<std::string>{"rest", "fine"}));
+    EXPECT_NEAR(e["time_s"].get<double>(),
+                e["programs"][0]["time_s"].get<double>() + e["programs"][1]["time_s"].get<double>(), 1e-6);
+    ASSERT_EQ(e["tool_changes"].size(), 1u);
+    EXPECT_NE(e["tool_changes"][0]["operator"].get<std::string>().find("put in 'C2-171-010K'"), std::string::npos);
+
+    // dry-run: without the end mill's file the job cannot be simulated; with it, both programs in order.
+    r = runCaustic("-q dry-run '" + job + "' -o '" + (dir / "two.pfm").string() + "' --plan '" + (dir / "p2").string() + "'",
+                   dir.path());
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("give its tool file with --tool"), std::string::npos) << r.err;
+    r = runCaustic("-q dry-run '" + job + "' -o '" + (dir / "two.pfm").string() + "' --plan '" + (dir / "p2").string() +
+                       "' --tool " + flat,
+                   dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = runCaustic("-q dry-run '" + (dir / "one.rml").string() + "' -o '" + (dir / "one.pfm").string() + "' --plan '" +
+                       (dir / "p1").string() + "'",
+                   dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json d = nlohmann::json::parse(test::readBytes(dir / "two.dry-run.json"));
+    ASSERT_EQ(d["programs"].size(), 2u);
+    EXPECT_EQ(d["tool_changes"], 1);
+    EXPECT_EQ(d["tool"], (nlohmann::json{"flat end mill 3.175 mm", "C2-171-010K"}));
+    EXPECT_GT(d["programs"][0]["removed_mm3"].get<double>(), d["programs"][1]["removed_mm3"].get<double>());
+
+    const Surface one = readSurface(dir / "one.pfm");
+    const Surface two = readSurface(dir / "two.pfm");
+    ASSERT_EQ(one.nx, two.nx);
+    ASSERT_EQ(one.ny, two.ny);
+    const double step = 1.0 / planner::Machine{}.rml_steps_per_mm;
+    double worst = 0.0;
+    for (int j = 0; j < one.ny; ++j)
+        for (int i = 0; i < one.nx; ++i) worst = std::max(worst, std::abs(double(one.at(i, j)) - double(two.at(i, j))));
+    EXPECT_LE(worst, step + 1e-6) << "the two-tool job's face differs from the single-tool job's by " << worst << " mm";
 }
 
 TEST(CliPlan, BadInputIsOneLineExitTwoNothingWritten) {

@@ -59,9 +59,14 @@ class CuttableLink : public Transport {
 // A background `caustic` process, killed if still running when it goes out of scope.
 class Process {
   public:
-    Process(const std::vector<std::string>& args, const std::filesystem::path& out) {
+    // `in`: its standard input (a FIFO the test writes to); empty: the test's own.
+    Process(const std::vector<std::string>& args, const std::filesystem::path& out, const std::filesystem::path& in = {}) {
         pid_ = ::fork();
         if (pid_ == 0) {
+            if (!in.empty()) {
+                const int ifd = ::open(in.c_str(), O_RDONLY);
+                ::dup2(ifd, 0);
+            }
             const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
             ::dup2(fd, 1);
             ::dup2(fd, 2);

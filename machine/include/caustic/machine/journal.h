@@ -18,6 +18,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace caustic::machine {
 
@@ -75,6 +76,57 @@ class Journal {
     std::size_t last_done_ = 0;
     std::size_t last_sent_ = 0;
     bool reopened_ = false;
+};
+
+// The journal of a job of several programs, one per tool (postproc/job_io.h):
+// which program the job is in and which tool changes the operator confirmed,
+// so that `send --resume` goes on in the right program and never enters one
+// whose tool was not confirmed. Each program keeps its own journal (above)
+// at programJournalPath(path, k). Append-only text, flushed (fdatasync) after
+// every line. Lines:
+//   caustic-job-journal 1
+//   job <fnv-1a 64 of the programs' hashes, hex> <programs> <path>
+//   confirmed <k> <how>   before program k (1-based) the operator confirmed that
+//                         its tool is in and its Z origin set at the touch-off
+//                         point; <how>: "typed" or "signal"
+//   finished <k>          program k completed
+// Programs run in order: `confirmed k` only after `finished k-1`, `finished k`
+// only after `confirmed k`. A torn last line is ignored; any other bad line refused.
+// The job's identity: its programs' hashes (journal.h's programHash), in order.
+std::uint64_t jobHash(const std::vector<std::uint64_t>& program_hashes);
+
+// The journal of program k (0-based) of the job whose journal is `job_journal`: "J.1", "J.2".
+std::filesystem::path programJournalPath(const std::filesystem::path& job_journal, std::size_t k);
+
+struct JobJournalState {
+    std::uint64_t job_hash = 0;
+    std::size_t programs = 0;
+    std::size_t confirmed = 0;  // programs [0, confirmed) had their tool confirmed
+    std::size_t finished = 0;   // programs [0, finished) completed
+};
+
+// Throws InputError naming `name` (and the line) for what is not a job journal.
+JobJournalState parseJobJournal(std::string_view text, const std::string& name);
+JobJournalState readJobJournal(const std::filesystem::path& path);
+
+class JobJournal {
+  public:
+    // Opens for appending; writes the header if the file is new or empty. Throws
+    // InputError if it cannot, or if an existing journal is of another job.
+    JobJournal(const std::filesystem::path& path, std::uint64_t job_hash, std::size_t programs, const std::string& job_name);
+    ~JobJournal();
+    JobJournal(const JobJournal&) = delete;
+    JobJournal& operator=(const JobJournal&) = delete;
+
+    void confirmed(std::size_t k, std::string_view how);  // k 0-based
+    void finished(std::size_t k);
+    const JobJournalState& state() const { return state_; }
+
+  private:
+    void append(const std::string& line);
+    int fd_ = -1;
+    std::filesystem::path path_;
+    JobJournalState state_;
 };
 
 }  // namespace caustic::machine

@@ -36,8 +36,11 @@ struct DryRunOutcome {
 
 // Throws InputError for a pitch <= 0 or one that makes too many pixels, and
 // machine::JobError when the simulated mill stops the job.
+// `from`: the stock as an earlier program of the job left it (its grid: `pixel_mm`
+// over the stock); null: the uncut stock. removed_mm3 is what this program removed.
 DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Machine& machine, const planner::Tool& tool,
-                     const planner::Stock& stock, double pixel_mm, const ProgressSink& progress = {});
+                     const planner::Stock& stock, double pixel_mm, const ProgressSink& progress = {},
+                     const planner::Heightmap* from = nullptr);
 
 // milled.json's figures (without "program", which the caller names).
 nlohmann::json dryRunJson(const DryRunOutcome& outcome);
