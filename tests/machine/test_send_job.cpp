@@ -47,7 +47,7 @@ struct ToolJob {
             path.machine = j.machine;
             path.tool = tools[k];
             path.park_mm = {0.0, 0.0, 10.0};
-            path.passes.push_back(test::rasterPass(k == 0 ? "rough" : "fine", 20.0, 20.0, 3.0, 2.0, k == 0 ? 0.2 : 0.1, 0.4 - 0.1 * k));
+            path.passes.push_back(test::rasterPass(k == 0 ? "rough" : "fine", 20.0, 20.0, 6.0, 4.0, k == 0 ? 0.1 : 0.08, 0.4 - 0.1 * k));
             const postproc::Program p = postproc::writeRml1(path, test::egxOptions());
             const std::string file = "job." + std::to_string(k + 1) + ".rml";
             postproc::writeProgramFiles(dir / file, p);
@@ -68,7 +68,7 @@ struct ToolJob {
         return a;
     }
     std::vector<std::string> send(const std::string& port, std::vector<std::string> extra = {}) const {
-        std::vector<std::string> a = {"-q", "send", job.string(), "--port", port, "--flow", "xonxoff", "--reply-timeout-s", "2",
+        std::vector<std::string> a = {"-q", "send", job.string(), "--port", port, "--flow", "xonxoff", "--reply-timeout-s", "2", "--poll-s", "0.05",
                                       "--journal", (dir / "j").string()};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
@@ -151,7 +151,8 @@ TEST(SendJobPty, BothProgramsInOrderWithTheToolChangeConfirmedBySignal) {
     EXPECT_NE(test::readBytes(job.dir / "j").find("confirmed 2 signal"), std::string::npos);
 }
 
-// A hang-up in program `faulty` (0 or 1), then --resume: it goes on in that program
+// A hang-up in program `faulty` (0 or 1), halfway (long enough for the status polls to
+// confirm some of it: the journal's `done` > 0), then --resume: it goes on in that program
 // (re-entry, no new prompt: its tool was confirmed), and the job completes; nothing skipped.
 void hangUpThenResume(std::size_t faulty) {
     ToolJob job;
