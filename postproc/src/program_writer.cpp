@@ -178,10 +178,13 @@ class Writer {
         return std::min(xy_max, z_max * len / std::abs(dz));
     }
 
+    // A feed above the machine's limit is the tool file's mistake and is said once; a rapid's
+    // speed is the machine's own XY rapid, slowed to its Z limit on a move with Z in it,
+    // which is the writer's job and not worth a word.
     template <class Where>
-    void setSpeed(double mm_s, double limit, const Where& where_) {
+    void setSpeed(double mm_s, double limit, const Where& where_, bool warn_if_clamped = true) {
         const auto where = [&] { return std::string(where_); };
-        if (mm_s > limit * (1 + 1e-9) && !warned_speed_) {
+        if (warn_if_clamped && mm_s > limit * (1 + 1e-9) && !warned_speed_) {
             spdlog::warn("{}: {} mm/s is above what the machine file allows ({} mm/s); clamped", where(), mm_s, limit);
             warned_speed_ = true;
         }
@@ -231,7 +234,7 @@ class Writer {
         StepPoint q = cur_;
         q.z = z;
         check(q, where);
-        if (d_->rapidsUseSetSpeed()) setSpeed(rapid_mm_s, speedLimit(CommandKind::Rapid, q), where);
+        if (d_->rapidsUseSetSpeed()) setSpeed(rapid_mm_s, speedLimit(CommandKind::Rapid, q), where, false);
         moveTo(q, CommandKind::Rapid);
     }
 
@@ -302,14 +305,15 @@ class Writer {
             if (first && !xy_known_ && m.to.z != cur_.z) {  // across at the current height first
                 StepPoint q{m.to.x, m.to.y, cur_.z};
                 check(q, at);
-                if (d_->rapidsUseSetSpeed()) setSpeed(p.rapid_mm_s, speedLimit(CommandKind::Rapid, q), at);
+                if (d_->rapidsUseSetSpeed()) setSpeed(p.rapid_mm_s, speedLimit(CommandKind::Rapid, q), at, false);
                 moveTo(q, CommandKind::Rapid);
             }
             first = false;
             // The spindle runs before any feed and before the tip goes below the top face
             // (a rest pass rapids down into what an earlier tool cleared).
             if (kind != CommandKind::Rapid || m.to.z < 0) spindleOn(p.spindle_rpm, where);
-            if (d_->rapidsUseSetSpeed() || kind != CommandKind::Rapid) setSpeed(speed, speedLimit(kind, m.to), at);
+            if (d_->rapidsUseSetSpeed() || kind != CommandKind::Rapid)
+                setSpeed(speed, speedLimit(kind, m.to), at, kind != CommandKind::Rapid);
             moveTo(m.to, kind);
         }
         raiseTo(safe, p.rapid_mm_s, where + " end");
@@ -366,7 +370,7 @@ class Writer {
         park.z = std::max(park.z, top);
         check(park, "park position");
         raiseTo(park.z, lastp.rapid_mm_s, "park position");
-        if (d_->rapidsUseSetSpeed()) setSpeed(lastp.rapid_mm_s, speedLimit(CommandKind::Rapid, park), "park");
+        if (d_->rapidsUseSetSpeed()) setSpeed(lastp.rapid_mm_s, speedLimit(CommandKind::Rapid, park), "park", false);
         moveTo(park, CommandKind::Rapid);
         emit(d_->end());
     }

@@ -168,6 +168,8 @@ TEST(CliPost, PlanThenPostRoundTrips) {
         // that survive, and every planned point against the parsed polyline's heights.
         r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / name).string() + "'", dir.path());
         ASSERT_EQ(r.exit_code, 0) << r.err;
+        // The draft's rapids with Z in them are slowed to the Z limit without a warning (the feeds are in range).
+        EXPECT_EQ(r.err.find("clamped"), std::string::npos) << r.err;
         const postproc::Language lang = postproc::languageOfFile(name);
         postproc::ParsedProgram parsed = postproc::readProgramFile(dir / name, lang);
         ASSERT_TRUE(postproc::readProgramMetadata(dir / name, parsed.program));

@@ -183,7 +183,9 @@ void hangUpThenResume(std::size_t faulty) {
         ::kill(resumed.pid(), SIGUSR2);
     }
     ASSERT_EQ(resumed.wait(60000ms), 0) << test::readBytes(job.dir / "resume.out");
-    if (faulty == 1) EXPECT_EQ(count(test::readBytes(job.dir / "resume.out"), "*** operator:"), 0u);
+    if (faulty == 1) {
+        EXPECT_EQ(count(test::readBytes(job.dir / "resume.out"), "*** operator:"), 0u);
+    }
     ::kill(sim.pid(), SIGTERM);
     sim.wait(5000ms);
     EXPECT_EQ(readJobJournal(job.dir / "j").finished, 2u);
@@ -205,7 +207,9 @@ void hangUpThenResume(std::size_t faulty) {
     // Before the re-entry: whole programs before the faulty one, then a prefix of it.
     const std::size_t before = faulty == 0 ? 0 : job.bodies[0].size();
     ASSERT_GE(static_cast<std::size_t>(re - log.begin()), before + kb);
-    if (faulty == 1) EXPECT_TRUE(std::equal(job.bodies[0].begin(), job.bodies[0].end(), log.begin()));
+    if (faulty == 1) {
+        EXPECT_TRUE(std::equal(job.bodies[0].begin(), job.bodies[0].end(), log.begin()));
+    }
     EXPECT_TRUE(std::equal(log.begin() + static_cast<long>(before), re, fb.begin()));
 }
 
