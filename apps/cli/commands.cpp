@@ -6,8 +6,10 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <new>
 
+#include "caustic/core/io/signal_cleanup.h"
 #include "caustic/core/util/error.h"
 #include "cli/coupon_command.h"
 #include "cli/decompose_command.h"
@@ -32,6 +34,20 @@ void setUpLogging(bool verbose, bool quiet) {
     logger->set_level(quiet ? spdlog::level::err : verbose ? spdlog::level::debug : spdlog::level::info);
     if (const char* trace = std::getenv("CAUSTIC_TRACE"); trace && *trace) logger->set_level(spdlog::level::trace);
     spdlog::set_default_logger(logger);
+}
+
+// The first word that is not one of the main flags must name a subcommand;
+// CLI11 alone would say "A subcommand is required" for a misspelt one.
+// Returns the misspelt word, or "".
+std::string unknownSubcommand(CLI::App& app, int argc, char** argv) {
+    for (int k = 1; k < argc; ++k) {
+        const std::string a = argv[k];
+        if (!a.empty() && a[0] == '-') continue;
+        for (const CLI::App* sub : app.get_subcommands({}))
+            if (sub->check_name(a)) return "";
+        return a;
+    }
+    return "";
 }
 
 // Messages end up on one line, whatever the text inside them.
@@ -94,6 +110,10 @@ int run(int argc, char** argv) {
     bool coupon_selected = false;
     addCouponCommand(app, coupon, coupon_selected);
 
+    if (const std::string word = unknownSubcommand(app, argc, argv); !word.empty()) {
+        std::fprintf(stderr, "caustic: error: unknown command '%s' (see --help)\n", oneLine(word).c_str());
+        return 2;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -105,6 +125,7 @@ int run(int argc, char** argv) {
         return 2;
     }
     setUpLogging(verbose, quiet);
+    installSignalCleanup();  // an interrupted command leaves none of its temporaries
     try {
         if (decompose_selected) runDecompose(decompose, !quiet);
         if (design_selected) runDesign(design, !quiet);
@@ -131,6 +152,10 @@ int run(int argc, char** argv) {
     } catch (const machine::JobError& e) {
         std::fprintf(stderr, "caustic: error: %s\n", oneLine(e.what()).c_str());
         return 3;
+    } catch (const std::filesystem::filesystem_error& e) {
+        // The surroundings refused: a directory that cannot be made, a path in /proc, no room.
+        std::fprintf(stderr, "caustic: error: %s: %s\n", e.path1().string().c_str(), e.code().message().c_str());
+        return 2;
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "caustic: error: out of memory\n");
         return 1;

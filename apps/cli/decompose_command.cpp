@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/io/image_io.h"
@@ -51,8 +52,11 @@ void runDecompose(const DecomposeCommand& c, bool show_progress) {
     validate(options);
     if (c.output.extension() != ".json")
         throw InputError(c.output.string() + ": the mixture is written as JSON; name it *.json");
+    std::vector<std::filesystem::path> inputs{c.image};
+    if (c.job) inputs.push_back(*c.job);
+    checkOutputs({c.output, siblingPath(c.output, "-render.png"), siblingPath(c.output, "-ellipses.png")}, inputs);
 
-    const Target target = makeTarget(wallFromViewer(loadLuminance(c.image), reflective), options.width_mm);
+    const Target target = makeTarget(wallFromViewer(loadLuminance(c.image, targetImageOptions()), reflective), options.width_mm);
     spdlog::info("{}: {} x {} pixels, {:.2f} x {:.2f} mm on the wall", c.image.string(), target.image.width,
                  target.image.height, target.width_mm, target.height_mm);
 

@@ -1,5 +1,6 @@
 #include "cli/design_command.h"
 
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/pipeline/design.h"
 #include "cli/progress_bar.h"
@@ -24,6 +25,16 @@ void runDesign(const DesignCommand& c, bool show_progress) {
     const pipeline::DesignJob job = designJob(c);
     if (std::filesystem::exists(c.output_dir) && !std::filesystem::is_directory(c.output_dir))
         throw InputError(c.output_dir.string() + ": exists and is not a directory");
+    std::vector<std::filesystem::path> inputs{c.image};
+    for (const auto& p : {c.job, c.mixture})
+        if (p) inputs.push_back(*p);
+    if (!job.material.empty()) inputs.push_back(job.material);
+    std::vector<std::filesystem::path> outputs;
+    for (const char* name : {"mixture.json", "mixture-render.png", "mixture-ellipses.png", "surface.pfm", "surface.json",
+                             "surface.png", "caustic.png", "caustic.pfm", "anneal.json", "metrics.json"})
+        outputs.push_back(c.output_dir / name);
+    outputs.push_back(c.output_dir / ("surface." + job.mesh_format));
+    checkOutputs(outputs, inputs);
     ProgressBar bar(show_progress);
     const pipeline::DesignOutcome d = pipeline::design(job, {c.image, c.mixture}, bar.sink());
     pipeline::writeDesignFiles(c.output_dir, d);

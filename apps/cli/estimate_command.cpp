@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
 #include "caustic/postproc/job_io.h"
@@ -70,8 +71,17 @@ nlohmann::json estimateOne(const std::filesystem::path& program, postproc::Langu
 }  // namespace
 
 void runEstimate(const EstimateCommand& c) {
-    const planner::Machine machine = c.machine ? pipeline::readMachine(*c.machine) : planner::Machine{};
     const std::optional<postproc::JobFiles> job = postproc::jobOf(c.program);
+    if (c.json) {
+        std::vector<std::filesystem::path> inputs{c.program, postproc::metadataPath(c.program)};
+        if (c.machine) inputs.push_back(*c.machine);
+        if (job) {
+            inputs.push_back(job->path);
+            for (const auto& p : job->programs) inputs.insert(inputs.end(), {p, postproc::metadataPath(p)});
+        }
+        checkOutputs({*c.json}, inputs);
+    }
+    const planner::Machine machine = c.machine ? pipeline::readMachine(*c.machine) : planner::Machine{};
     if (!job) {
         const nlohmann::json j = estimateOne(c.program, programLanguage(c.program, c.format), machine);
         if (c.json) writeFileAtomically(*c.json, j.dump(2) + "\n");

@@ -5,21 +5,12 @@
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/mesh_export.h"
 #include "caustic/core/lens/surface.h"
 
 namespace caustic::cli {
-namespace {
-
-bool samePath(const std::filesystem::path& a, const std::filesystem::path& b) {
-    std::error_code ea, eb;
-    const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
-    return (ea || eb) ? a.lexically_normal() == b.lexically_normal() : ca == cb;
-}
-
-}  // namespace
-
 void addMeshCommand(CLI::App& app, MeshCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("mesh", "Export a surface as a closed triangle solid (STL, OBJ or PLY)");
     sub->add_option("SURFACE", c.surface, "Surface PFM (with its JSON sidecar)")->required();
@@ -41,13 +32,9 @@ void runMesh(const MeshCommand& c) {
     const MeshFormat format = meshFormatFor(c.output, o.format);
     if (c.report && c.report->extension() != ".json")
         throw InputError(c.report->string() + ": the report is written as JSON; name it *.json");
-    for (const auto& in : {c.surface, sidecarPath(c.surface), previewPath(c.surface)}) {
-        if (samePath(c.output, in)) throw InputError(c.output.string() + ": would overwrite the input surface's files");
-        if (c.report && samePath(*c.report, in))
-            throw InputError(c.report->string() + ": would overwrite the input surface's files");
-    }
-    if (c.report && samePath(*c.report, c.output))
-        throw InputError(c.report->string() + ": the report and the mesh would be the same file");
+    std::vector<std::filesystem::path> outputs{c.output};
+    if (c.report) outputs.push_back(*c.report);
+    checkOutputs(outputs, {c.surface, sidecarPath(c.surface), previewPath(c.surface)});
 
     const Surface surface = readSurface(c.surface);
     const SurfaceMesh sm = meshSurface(surface, o);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/lens/micropatch.h"
 #include "caustic/pipeline/config/material_config.h"
@@ -31,6 +32,9 @@ void runPatch(const PatchCommand& c) {
     const std::vector<double> mean = parseNumbers(c.mean_mm, 2, "--mean-mm");
     const std::vector<double> cov = parseNumbers(c.cov_mm2, 3, "--cov-mm2");
     if (c.output.extension() != ".pfm") throw InputError(c.output.string() + ": a surface is written as .pfm");
+    std::vector<std::filesystem::path> inputs;
+    if (c.material) inputs.push_back(*c.material);
+    checkOutputs({c.output, sidecarPath(c.output), previewPath(c.output)}, inputs);
     Gaussian kernel;
     kernel.weight = 1.0;
     kernel.mean_mm = Eigen::Vector2d(mean[0], mean[1]);

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/planner/plan.h"
@@ -59,6 +60,13 @@ void runPlan(const PlanCommand& c, bool show_progress) {
     }
     if (std::filesystem::exists(c.output) && !std::filesystem::is_directory(c.output))
         throw InputError(c.output.string() + ": exists and is not a directory");
+    std::vector<std::filesystem::path> inputs{c.surface, sidecarPath(c.surface), previewPath(c.surface)};
+    for (const auto& p : {c.machine, c.tool, c.stock})
+        if (p) inputs.push_back(*p);
+    std::vector<std::filesystem::path> outputs{c.output / "plan.json"};
+    for (const char* pass : {"draft", "fine"})
+        for (const char* ext : {".ctp", ".png"}) outputs.push_back(c.output / (std::string(pass) + ext));
+    checkOutputs(outputs, inputs);
 
     ProgressBar bar(show_progress);
     const planner::Plan plan = planner::planSurface(surface, machine, tool, stock, o, c.surface.string(), bar.callback());

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "caustic/core/io/user_files.h"
+#include "caustic/core/io/json_file.h"
 #include "caustic/core/util/error.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/postproc/program_reader.h"
@@ -23,12 +25,13 @@ struct Plan {
 // plan.json is written last by `caustic plan`: without it the plan is incomplete.
 Plan readPlan(const std::filesystem::path& dir) {
     const std::filesystem::path json_path = dir / "plan.json";
-    std::ifstream in(json_path, std::ios::binary);
-    if (!in) throw InputError(dir.string() + ": no plan.json (not a plan directory, or an incomplete plan)");
+    std::error_code ec;
+    if (!std::filesystem::exists(std::filesystem::symlink_status(json_path, ec)))
+        throw InputError(dir.string() + ": no plan.json (not a plan directory, or an incomplete plan)");
+    const nlohmann::json j = readJsonObjectFile(json_path, "a plan");
     Plan plan;
     std::vector<std::string> files;
     try {
-        const nlohmann::json j = nlohmann::json::parse(in);
         for (const auto& f : j.at("toolpaths")) files.push_back(f.get<std::string>());
         if (j.contains("stock")) {
             const auto& s = j.at("stock");
@@ -116,6 +119,21 @@ void runPost(const PostCommand& c) {
         throw InputError(c.plan_dir.string() + ": the plan changes tools (" + runs[0].tool + ", then " + runs[1].tool +
                          ") but plan.json names no touch-off point, an uncut point of the top face where each tool "
                          "sets its Z origin (re-plan on a stock with room beside the part)");
+    std::vector<std::filesystem::path> inputs{c.plan_dir / "plan.json"};
+    for (const auto& e : std::filesystem::directory_iterator(c.plan_dir))
+        if (e.path().extension() == ".ctp") inputs.push_back(e.path());
+    for (const auto& p : {c.machine, c.stock})
+        if (p) inputs.push_back(*p);
+    // What post writes: the program and its sidecar, or a job's programs, their sidecars and the job's.
+    std::vector<std::filesystem::path> outputs{c.output, postproc::metadataPath(c.output)};
+    if (runs.size() > 1) {
+        outputs = {postproc::jobPath(c.output)};
+        for (std::size_t k = 0; k < runs.size(); ++k) {
+            const std::filesystem::path program = postproc::jobProgramPath(c.output, k);
+            outputs.insert(outputs.end(), {program, postproc::metadataPath(program)});
+        }
+    }
+    checkOutputs(outputs, inputs);
     planner::Stock stock;
     if (c.stock) {
         stock = pipeline::readStock(*c.stock, machine);

@@ -15,6 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/json_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/pfm.h"
 #include "caustic/core/lens/surface.h"
@@ -62,10 +64,10 @@ planner::Machine loadMachine(const std::optional<std::filesystem::path>& path) {
 // The language: the sidecar's (PROGRAM.json, as `caustic post` writes it), else the extension's.
 postproc::Language programLanguage(const std::filesystem::path& path) {
     const std::filesystem::path sidecar = postproc::metadataPath(path);
-    std::ifstream in(sidecar, std::ios::binary);
-    if (in) {
+    std::error_code ec;
+    if (std::filesystem::exists(std::filesystem::symlink_status(sidecar, ec))) {
+        const nlohmann::json j = readJsonObjectFile(sidecar, "a program sidecar");
         try {
-            const nlohmann::json j = nlohmann::json::parse(in);
             if (j.contains("language")) {
                 const std::string l = j.at("language").get<std::string>();
                 if (l == "rml") return postproc::Language::Rml1;
@@ -101,12 +103,13 @@ struct PlanFrame {
 PlanFrame readPlanFrame(const std::filesystem::path& dir, const std::optional<std::filesystem::path>& design,
                         const planner::Machine& m) {
     const std::filesystem::path json_path = dir / "plan.json";
-    std::ifstream in(json_path, std::ios::binary);
-    if (!in) throw InputError(dir.string() + ": no plan.json (not a plan directory, or an incomplete plan)");
+    std::error_code ec;
+    if (!std::filesystem::exists(std::filesystem::symlink_status(json_path, ec)))
+        throw InputError(dir.string() + ": no plan.json (not a plan directory, or an incomplete plan)");
+    const nlohmann::json j = readJsonObjectFile(json_path, "a plan");
     PlanFrame f;
     std::string surface;
     try {
-        const nlohmann::json j = nlohmann::json::parse(in);
         const auto& pl = j.at("placement");
         f.placement.machine_x0_mm = pl.at("machine_x0_mm").get<double>();
         f.placement.machine_y0_mm = pl.at("machine_y0_mm").get<double>();
@@ -340,6 +343,18 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     const SendTarget target = sendTarget(c.program);
     const bool gcode = target.job ? target.job->language == postproc::Language::Gcode
                                   : programLanguage(c.program) == postproc::Language::Gcode;
+    if (c.journal) {
+        // The journals (a job's and each program's) are written; none of them may be an input.
+        std::vector<std::filesystem::path> inputs{c.program, postproc::metadataPath(c.program)};
+        for (const auto& p : target.programs) inputs.insert(inputs.end(), {p, postproc::metadataPath(p)});
+        for (const auto& p : {c.machine, c.stock})
+            if (p) inputs.push_back(*p);
+        std::vector<std::filesystem::path> journals{*c.journal};
+        if (target.job)
+            for (std::size_t k = 0; k < target.programs.size(); ++k)
+                journals.push_back(machine::programJournalPath(*c.journal, k));
+        checkOutputs(journals, inputs);
+    }
     machine::SerialSettings settings;
     settings.baud = c.baud.value_or(gcode ? 115200 : 9600);
     settings.flow = machine::parseFlowControl(c.flow.value_or(gcode ? "none" : "rtscts"));
@@ -504,11 +519,28 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     for (const std::filesystem::path& t : c.tools) given.push_back(pipeline::readTool(t));
     std::optional<PlanFrame> frame;
     if (c.plan) frame = readPlanFrame(*c.plan, c.design, m);
+    const SendTarget target = sendTarget(c.program);
+    {
+        std::vector<std::filesystem::path> inputs{c.program, postproc::metadataPath(c.program)};
+        for (const auto& p : target.programs) inputs.insert(inputs.end(), {p, postproc::metadataPath(p)});
+        inputs.insert(inputs.end(), c.tools.begin(), c.tools.end());
+        for (const auto& p : {c.machine, c.stock})
+            if (p) inputs.push_back(*p);
+        std::filesystem::path json = c.output;
+        json.replace_extension(".json");
+        std::vector<std::filesystem::path> outputs{c.output, json};
+        if (frame) {
+            inputs.insert(inputs.end(), {*c.plan / "plan.json", frame->design_path, sidecarPath(frame->design_path),
+                                         previewPath(frame->design_path)});
+            std::filesystem::path report = c.output;
+            outputs.insert(outputs.end(), {previewPath(c.output), report.replace_extension(".dry-run.json")});
+        }
+        checkOutputs(outputs, inputs);
+    }
     const planner::Stock stock = c.stock ? pipeline::readStock(*c.stock, m) : frame ? frame->stock : planner::Stock{};
     postproc::ReadOptions read;
     read.machine = m;
     // A job: its programs in order, each with its tool, the stock carried from one to the next.
-    const SendTarget target = sendTarget(c.program);
     if (!target.job && given.size() > 1) throw InputError("dry-run: one --tool for a program (several are for a job)");
     std::vector<postproc::ParsedProgram> programs;
     std::vector<planner::Tool> tools;

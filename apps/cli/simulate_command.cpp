@@ -9,6 +9,7 @@
 
 #include "caustic/core/util/format.h"
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/image_io.h"
 #include "caustic/core/simulation/metrics.h"
@@ -22,12 +23,6 @@
 
 namespace caustic::cli {
 namespace {
-
-bool samePath(const std::filesystem::path& a, const std::filesystem::path& b) {
-    std::error_code ea, eb;
-    const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
-    return (ea || eb) ? a.lexically_normal() == b.lexically_normal() : ca == cb;
-}
 
 // Pixels of `pixel_mm` covering [x0, x1] x [y0, y1], centred on it.
 WallGrid rectangleGrid(const std::vector<double>& r, double pixel_mm) {
@@ -79,7 +74,7 @@ nlohmann::json accountingJson(const PhotonAccounting& a) {
 }
 
 // The output files: the right kinds, and none of them an input's.
-void checkOutputs(const SimulateCommand& c) {
+void checkSimulateFiles(const SimulateCommand& c) {
     if (c.output.extension() != ".png")
         throw InputError(c.output.string() + ": the caustic picture is written as PNG; name it *.png");
     std::filesystem::path pfm_path = c.output;
@@ -88,13 +83,10 @@ void checkOutputs(const SimulateCommand& c) {
         throw InputError(c.metrics->string() + ": metrics are written as JSON; name it *.json");
     std::vector<std::filesystem::path> inputs = {c.surface, sidecarPath(c.surface), previewPath(c.surface)};
     if (c.designed) inputs.insert(inputs.end(), {*c.designed, sidecarPath(*c.designed), previewPath(*c.designed)});
-    for (const auto& out : {c.output, pfm_path})
-        for (const auto& in : inputs)
-            if (samePath(out, in)) throw InputError(out.string() + ": would overwrite an input surface's files");
-    if (c.metrics)
-        for (const auto& other : {sidecarPath(c.surface), c.output, pfm_path})
-            if (samePath(*c.metrics, other))
-                throw InputError(c.metrics->string() + ": would overwrite another file of this run or the surface's sidecar");
+    if (c.target) inputs.push_back(*c.target);
+    std::vector<std::filesystem::path> outputs{c.output, pfm_path};
+    if (c.metrics) outputs.push_back(*c.metrics);
+    checkOutputs(outputs, inputs);
 }
 
 // --wave: the window carried to the wall by scalar wave optics, on the
@@ -256,7 +248,7 @@ void addSimulateCommand(CLI::App& app, SimulateCommand& c, bool& selected) {
 
 void runSimulate(const SimulateCommand& c, bool show_progress) {
     // Everything is checked before anything is traced or written.
-    checkOutputs(c);
+    checkSimulateFiles(c);
     if (c.wave) return runWave(c);
     std::filesystem::path pfm_path = c.output;
     pfm_path.replace_extension(".pfm");
@@ -285,7 +277,7 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
     std::optional<Target> target;
     if (c.target) {
         const double width = c.target_width_mm.value_or(surface.widthMm());
-        Image picture = wallFromViewer(loadLuminance(*c.target), surface.reflective);  // target.h
+        Image picture = wallFromViewer(loadLuminance(*c.target, targetImageOptions()), surface.reflective);  // target.h
         const double height = width * picture.height / picture.width;
         const Eigen::Vector2d centre = surface.origin_mm + 0.5 * Eigen::Vector2d(surface.widthMm(), surface.heightMm());
         target = makeTarget(std::move(picture), width, centre - 0.5 * Eigen::Vector2d(width, height));

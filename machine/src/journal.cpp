@@ -9,10 +9,9 @@
 #include <cstdio>
 #include <cstring>
 #include <optional>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 
 namespace caustic::machine {
@@ -81,14 +80,7 @@ void appendAll(int fd, const std::string& line, const std::filesystem::path& pat
 
 // A journal file's text (a regular file of at most 256 MB); throws InputError naming it.
 std::string readJournalText(const std::filesystem::path& path) {
-    std::error_code ec;
-    const auto st = std::filesystem::status(path, ec);
-    if (ec || !std::filesystem::exists(st)) throw InputError(path.string() + ": cannot read the journal (no such file)");
-    if (!std::filesystem::is_regular_file(st)) throw InputError(path.string() + ": the journal is not a regular file");
-    if (std::filesystem::file_size(path, ec) > (256u << 20)) throw InputError(path.string() + ": too large for a journal");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path.string() + ": cannot read the journal");
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return readInputFile(path, "a journal", kMaxJournalBytes);
 }
 
 std::string hex16(std::uint64_t v) {

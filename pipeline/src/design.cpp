@@ -148,7 +148,7 @@ Image wallDisplay(const Image& linear, const Image& reference, bool reflective) 
 DesignOutcome design(const DesignJob& job, const DesignInputs& inputs, const ProgressSink& progress) {
     // The picture is what someone facing the wall should see; a mirror's is laid mirrored (target.h).
     const bool reflective = job.assembly.optics.reflective;
-    DesignOutcome o{job, inputs, makeTarget(wallFromViewer(loadLuminance(inputs.image), reflective), job.decompose.width_mm),
+    DesignOutcome o{job, inputs, makeTarget(wallFromViewer(loadLuminance(inputs.image, targetImageOptions()), reflective), job.decompose.width_mm),
                     {}, {}, {}, {}, {}, {}};
     const Target& target = o.target;
     if (inputs.mixture) {

@@ -9,6 +9,7 @@
 
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/io/image_io.h"
+#include "caustic/core/lens/target.h"
 #include "caustic/core/io/pfm.h"
 #include "caustic/core/simulation/photon_tracer.h"
 #include "caustic/core/util/error.h"
@@ -233,7 +234,7 @@ RunJob loadRunJob(const fs::path& image, const std::optional<fs::path>& job_file
     if (std::abs(steps - std::round(steps)) > 1e-6)
         throw InputError(where + ": dry_run.pixel_mm = " + fixed(mj.dry_run_pixel_mm, 4) +
                          " must be a whole number of the machine's " + fixed(j.machine.resolution_mm, 4) + " mm steps");
-    (void)loadLuminance(image);  // a bad picture fails here, not after a minute
+    (void)loadLuminance(image, targetImageOptions());  // a bad picture fails here, not after a minute
     return j;
 }
 

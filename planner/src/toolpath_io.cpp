@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 
 namespace caustic::planner {
@@ -208,11 +209,7 @@ void writeToolpath(const std::filesystem::path& file, const Toolpath& path) {
 }
 
 Toolpath readToolpath(const std::filesystem::path& file) {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw InputError(file.string() + ": cannot open");
-    std::ostringstream s;
-    s << in.rdbuf();
-    return parseToolpath(s.str(), file.string());
+    return parseToolpath(readInputFile(file, "a toolpath", kMaxProgramBytes), file.string());
 }
 
 }  // namespace caustic::planner

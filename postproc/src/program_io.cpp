@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/json_file.h"
 #include "caustic/core/util/error.h"
 
 namespace caustic::postproc {
@@ -47,13 +48,11 @@ void writeProgramFiles(const std::filesystem::path& path, const Program& program
 
 bool readProgramMetadata(const std::filesystem::path& path, Program& program) {
     const std::filesystem::path meta = metadataPath(path);
-    std::ifstream in(meta, std::ios::binary);
-    if (!in) return false;
-    std::ostringstream s;
-    s << in.rdbuf();
+    std::error_code ec;
+    if (!std::filesystem::exists(std::filesystem::symlink_status(meta, ec))) return false;
     const std::string what = meta.string();
+    const nlohmann::json j = readJsonObjectFile(meta, "a program sidecar");
     try {
-        const nlohmann::json j = nlohmann::json::parse(s.str());
         if (j.at("format").get<std::string>() != "caustic-program 1")
             throw InputError(what + ": not a caustic program sidecar (format " + j.at("format").dump() + ")");
         const std::string lang = j.at("language").get<std::string>();

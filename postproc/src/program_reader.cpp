@@ -3,6 +3,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "reader_support.h"
 
@@ -150,12 +151,8 @@ Language languageOfFile(const std::filesystem::path& path) {
 }
 
 ParsedProgram readProgramFile(const std::filesystem::path& path, Language language, const ReadOptions& options) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path.string() + ": cannot open the program");
-    std::ostringstream s;
-    s << in.rdbuf();
-    if (in.bad()) throw InputError(path.string() + ": cannot read the program");
-    ParsedProgram parsed = parseProgram(language, s.str(), options);
+    const std::string text = readInputFile(path, "a program", kMaxProgramBytes);
+    ParsedProgram parsed = parseProgram(language, text, options);
     if (!parsed.errors.empty()) throw InputError(path.string() + ": " + parsed.errors.front().describe());
     return parsed;
 }

@@ -195,6 +195,40 @@ TEST(ImageIoBadInput, TruncatedPng) {
     }
 }
 
+TEST(ImageIoBadInput, TruncatedJpegAtEveryLengthIsRefusedOrDecoded) {
+    TempDir dir;
+    // Detail in every block, so that each cut lands inside real entropy-coded data.
+    std::vector<unsigned char> rgb(48 * 40 * 3);
+    for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<unsigned char>((i * 37) ^ (i >> 5));
+    const auto whole = dir / "whole.jpg";
+    ASSERT_TRUE(stbi_write_jpg(whole.c_str(), 48, 40, 3, rgb.data(), 90));
+    const std::string bytes = test::readBytes(whole);
+    int refused = 0;
+    for (std::size_t keep = 1; keep < bytes.size(); keep += 7) {
+        test::writeBytes(dir / "cut.jpg", bytes.substr(0, keep));
+        try {
+            const Image img = loadLuminance(dir / "cut.jpg");
+            EXPECT_EQ(img.width, 48);  // stb fills a cut scan with what it has
+        } catch (const InputError& e) {
+            ++refused;
+            EXPECT_NE(std::string(e.what()).find("cut.jpg: "), std::string::npos) << e.what();
+        }
+    }
+    EXPECT_GT(refused, 0);
+}
+
+TEST(ImageIoBadInput, TooSmallForTheTargetRefusedFromTheHeader) {
+    TempDir dir;
+    test::writeBytes(dir / "small.png", makePng(10, 40, 8, 0, std::string(400, '\x80')));
+    EXPECT_NO_THROW(loadLuminance(dir / "small.png"));
+    ImageLoadOptions o;
+    o.min_side_px = 11;
+    o.why_min_side = "the SSIM window";
+    EXPECT_NE(test::inputErrorOf([&] { loadLuminance(dir / "small.png", o); })
+                  .find("small.png: image is 10 x 40 pixels; at least 11 x 11 are needed (the SSIM window)"),
+              std::string::npos);
+}
+
 TEST(ImageIoBadInput, ZeroSizePng) {
     TempDir dir;
     test::writeBytes(dir / "zero.png", test::pngHeaderOnly(0, 10) + test::pngChunk("IEND", ""));

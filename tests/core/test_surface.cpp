@@ -6,6 +6,7 @@
 #include <cmath>
 #include <bit>
 #include <cstring>
+#include <nlohmann/json.hpp>
 
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/pfm.h"
@@ -126,6 +127,29 @@ TEST_F(SurfaceFiles, MissingSidecarTruncatedPfmAndNonsense) {
     expectRefused("not a PFM");
     test::writeBytes(dir / "s.pfm", "Pf\n100000 100000\n-1\n");
     expectRefused("limit");
+}
+
+TEST_F(SurfaceFiles, SidecarOfTheWrongShapeOrOutOfRangeAndTrailingData) {
+    const std::string side = test::readBytes(dir / "s.json");
+    test::writeBytes(dir / "s.json", "[1, 2, 3]");
+    expectRefused("s.json: holds a JSON array");
+    auto edited = [&](const std::string& key, const std::string& value) {
+        nlohmann::json j = nlohmann::json::parse(side);
+        j[key] = nlohmann::json::parse(value);
+        test::writeBytes(dir / "s.json", j.dump());
+    };
+    edited("origin_mm", "[1e308, 0]");
+    expectRefused("origin_mm must lie within 10000 mm");
+    edited("base_thickness_mm", "-0.5");
+    expectRefused("base_thickness_mm must be >= 0");
+    edited("frame", "[\"optics\"]");
+    expectRefused("\"frame\" must be \"optics\"");
+    test::writeBytes(dir / "s.json", side);
+    const std::string pfm = test::readBytes(dir / "s.pfm");
+    test::writeBytes(dir / "s.pfm", pfm + "tail");
+    expectRefused("4 bytes after its 7 x 5 samples");
+    test::writeBytes(dir / "s.pfm", pfm);
+    EXPECT_NO_THROW(readSurface(dir / "s.pfm"));
 }
 
 TEST(Surface, CheckRefusesBadOptics) {

@@ -22,7 +22,7 @@ include_directories(${ROOT}/core/include ${ROOT}/planner/include ${ROOT}/postpro
 add_library(fuzz_program_parsers STATIC
   ${ROOT}/postproc/src/program.cpp ${ROOT}/postproc/src/program_reader.cpp
   ${ROOT}/postproc/src/rml1_reader.cpp ${ROOT}/postproc/src/gcode_reader.cpp
-  ${ROOT}/planner/src/machine.cpp)
+  ${ROOT}/planner/src/machine.cpp ${ROOT}/core/src/io/user_files.cpp)
 
 # caustic_fuzzer(NAME LIBRARIES...): fuzz_NAME.cpp linked with LIBRARIES.
 function(caustic_fuzzer name)

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/pipeline/config/material_config.h"
 #include "caustic/pipeline/config/toml_reader.h"
 #include "test_support.h"
@@ -69,4 +70,46 @@ TEST(TomlReader, FilesAndTables) {
     EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "inf.toml"); }), (dir / "inf.toml").string() + ": material.ior must be finite");
     std::ofstream(dir / "none.toml") << "[material]\nname = \"glass\"\n";
     EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "none.toml"); }), (dir / "none.toml").string() + ": material.ior is missing");
+}
+
+TEST(TomlReader, NestingIsBoundedBeforeParsing) {
+    // What the parser would build: root keys 1 deep, a [table]'s 2, an
+    // [[array]]'s 3, dotted keys and inline values deeper; quoted keys, strings
+    // and comments count nothing.
+    EXPECT_EQ(pipeline::tomlNestingDepth("a = 1\n"), 1);
+    EXPECT_EQ(pipeline::tomlNestingDepth("[t]\nx = 1.5\n"), 2);
+    EXPECT_EQ(pipeline::tomlNestingDepth("[a.b]\nc.d = [[1.0, 2.0], [3.0]]\n"), 6);
+    EXPECT_EQ(pipeline::tomlNestingDepth("x = {a.b = {c = 1}, d = 2}\n"), 4);
+    EXPECT_EQ(pipeline::tomlNestingDepth("[[runs]]\n\"a.b.c\" = 'x.y[{'\ns = \"\"\"[[[.\n.]]\"\"\" # [a.b.c.d]\n"), 3);
+    EXPECT_EQ(pipeline::tomlNestingDepth("v = [\n  1.0,\n  2.0,\n]\nw = 3\n"), 2);
+
+    test::TempDir dir;
+    std::string header = "[a";
+    for (int k = 0; k < 100000; ++k) header += ".a";  // overflowed toml++'s stack
+    test::writeBytes(dir / "deep.toml", header + "]\nx = 1\n");
+    std::string dotted = "a";
+    for (int k = 0; k < 40; ++k) dotted += ".a";
+    test::writeBytes(dir / "dotted.toml", dotted + " = 1\n");
+    for (const char* name : {"deep.toml", "dotted.toml"}) {
+        const std::string e = inputErrorOf([&] { pipeline::parseTomlFile(dir / name); });
+        EXPECT_NE(e.find(std::string(name) + ": tables nested"), std::string::npos) << e;
+        EXPECT_NE(e.find("more than the 32 allowed"), std::string::npos) << e;
+    }
+    // The shipped files are far inside the bound.
+    for (const auto& e : std::filesystem::recursive_directory_iterator(std::string(CAUSTIC_SOURCE_DIR) + "/configs"))
+        if (e.path().extension() == ".toml") {
+            EXPECT_LE(pipeline::tomlNestingDepth(test::readBytes(e.path())), 3) << e.path();
+            EXPECT_NO_THROW(pipeline::parseTomlFile(e.path())) << e.path();
+        }
+}
+
+TEST(TomlReader, OnlyRegularFilesOfBoundedSize) {
+    test::TempDir dir;
+    std::filesystem::create_directory(dir / "job.toml");
+    EXPECT_NE(inputErrorOf([&] { pipeline::parseTomlFile(dir / "job.toml"); }).find("job.toml: is a directory"),
+              std::string::npos);
+    test::writeBytes(dir / "big.toml", "# " + std::string(kMaxConfigBytes, 'x') + "\n");
+    EXPECT_NE(inputErrorOf([&] { pipeline::parseTomlFile(dir / "big.toml"); }).find("more than the"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::parseTomlFile(dir / "none.toml"); }).find("none.toml: no such file"),
+              std::string::npos);
 }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <sstream>
 #include <cmath>
 #include <string>
 
@@ -29,8 +30,11 @@ void validate(const DecomposeOptions& o) {
         fail("more Gaussians (" + std::to_string(o.gaussians) + ") than samples (" + std::to_string(o.samples) +
              "): each kernel needs samples to fit");
     if (o.iterations < 0) fail("number of iterations must be at least 0, got " + std::to_string(o.iterations));
-    if (!(o.width_mm > 0.0) || !std::isfinite(o.width_mm))
-        fail("target width must be a positive number of mm, got " + std::to_string(o.width_mm));
+    if (!(o.width_mm >= kMinTargetWidthMm) || !(o.width_mm <= kMaxTargetWidthMm)) {
+        std::ostringstream got;
+        got << o.width_mm;
+        fail("target width must be a positive number of mm, between 0.01 and 10000, got " + got.str());
+    }
     if (!(o.cutoff > 0.0) || o.cutoff > 12.0)
         fail("EM cut-off must be in (0, 12] standard deviations, got " + std::to_string(o.cutoff));
     if (!(o.eigenvalue_floor_px2 > 0.0) || !std::isfinite(o.eigenvalue_floor_px2))

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
 
@@ -34,18 +35,6 @@
 
 namespace caustic {
 namespace {
-
-std::string readWholeFile(const std::filesystem::path& path) {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    if (!fs::exists(path, ec)) throw InputError(path.string() + ": no such file");
-    if (fs::is_directory(path, ec)) throw InputError(path.string() + ": is a directory, not an image");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path.string() + ": cannot open for reading");
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (in.bad()) throw InputError(path.string() + ": read error");
-    return bytes;
-}
 
 // --- PNG decoding through libpng. libpng reports errors by longjmp, so the
 // functions that call it hold only trivially destructible locals; buffers are
@@ -131,6 +120,11 @@ void checkSize(const std::string& name, std::uint64_t width, std::uint64_t heigh
     if (width * height > static_cast<std::uint64_t>(options.max_pixels))
         throw InputError(name + ": image is " + std::to_string(width) + " x " + std::to_string(height) +
                          " pixels, more than the limit of " + std::to_string(options.max_pixels));
+    const auto side = static_cast<std::uint64_t>(std::max(options.min_side_px, 1));
+    if (width < side || height < side)
+        throw InputError(name + ": image is " + std::to_string(width) + " x " + std::to_string(height) +
+                         " pixels; at least " + std::to_string(side) + " x " + std::to_string(side) + " are needed" +
+                         (options.why_min_side.empty() ? std::string() : " (" + options.why_min_side + ")"));
 }
 
 Image decodePng(const std::filesystem::path& path, const std::string& bytes,
@@ -262,7 +256,7 @@ unsigned quantise(float v, unsigned levels) {
 }  // namespace
 
 Image loadLuminance(const std::filesystem::path& path, const ImageLoadOptions& options) {
-    const std::string bytes = readWholeFile(path);
+    const std::string bytes = readInputFile(path, "an image", kMaxImageBytes);
     static constexpr std::array<unsigned char, 8> kPngSignature{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
     if (bytes.empty()) throw InputError(path.string() + ": file is empty, not an image");

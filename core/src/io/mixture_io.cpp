@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/json_file.h"
 #include "caustic/core/util/error.h"
 
 namespace caustic {
@@ -105,15 +106,7 @@ nlohmann::json decompositionToJson(const Decomposition& d, const DecomposeOption
 }
 
 GaussianMixture readMixture(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    if (!in) throw InputError(path.string() + ": cannot open mixture file");
-    nlohmann::json j;
-    try {
-        in >> j;
-    } catch (const nlohmann::json::exception& e) {
-        throw InputError(path.string() + ": not valid JSON (" + std::string(e.what()) + ")");
-    }
-    return mixtureFromJson(j, path.string());
+    return mixtureFromJson(readJsonObjectFile(path, "a mixture"), path.string());
 }
 
 void writeJson(const std::filesystem::path& path, const nlohmann::json& json) {

@@ -4,11 +4,10 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <sstream>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 
 namespace caustic {
@@ -52,7 +51,7 @@ FloatMap decodePfm(const std::string& bytes, const std::string& name, std::int64
         throw InputError(name + ": PFM header has a bad size or scale: '" + w + " " + h + " " + s + "'");
     }
     if (width <= 0 || height <= 0) throw InputError(name + ": PFM has zero or negative size " + w + " x " + h);
-    if (width * height > max_pixels)
+    if (width > max_pixels || height > max_pixels || width * height > max_pixels)
         throw InputError(name + ": PFM is " + w + " x " + h + " pixels, more than the limit of " +
                          std::to_string(max_pixels));
     if (scale == 0.0 || !std::isfinite(scale)) throw InputError(name + ": PFM scale must be non-zero, got " + s);
@@ -60,6 +59,9 @@ FloatMap decodePfm(const std::string& bytes, const std::string& name, std::int64
     if (bytes.size() - pos < count * 4)
         throw InputError(name + ": PFM data is truncated (" + std::to_string(bytes.size() - pos) + " bytes, expected " +
                          std::to_string(count * 4) + ")");
+    if (bytes.size() - pos > count * 4)
+        throw InputError(name + ": PFM has " + std::to_string(bytes.size() - pos - count * 4) +
+                         " bytes after its " + w + " x " + h + " samples (not a single map, or a wrong header)");
     FloatMap map;
     map.width = static_cast<int>(width);
     map.height = static_cast<int>(height);
@@ -71,11 +73,7 @@ FloatMap decodePfm(const std::string& bytes, const std::string& name, std::int64
 }
 
 FloatMap readPfm(const std::filesystem::path& path, std::int64_t max_pixels) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw InputError(path.string() + ": no such file");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path.string() + ": cannot open for reading");
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string bytes = readInputFile(path, "a PFM map", kMaxImageBytes);
     return decodePfm(bytes, path.string(), max_pixels);
 }
 

@@ -80,6 +80,15 @@ void validate(const AssemblyOptions& o) {
         throw InputError("a point light must lie above the lens (z > 0)");
 }
 
+void validateSurfaceSize(const AssemblyOptions& o, std::int64_t kernels) {
+    const double n = std::round(o.patch_mm / o.pixel_mm);
+    const double samples = static_cast<double>(kernels) * n * n;
+    if (!(samples <= static_cast<double>(kMaxSurfaceSamples)))
+        throw InputError("the surface would have " + num(samples) + " samples (" + std::to_string(kernels) + " patches of " +
+                         num(n) + " x " + num(n) + " at " + num(o.pixel_mm) + " mm pixels), more than the " +
+                         std::to_string(kMaxSurfaceSamples) + " allowed; use a coarser surface pixel");
+}
+
 ProxyHeights optimiseHeights(const PatchGrid& grid, const std::vector<Eigen::Vector2d>& means,
                              const std::vector<int>& kernel_of_cell, const LensOptics& optics, double base, int rounds) {
     const int m = grid.cells();
@@ -233,6 +242,7 @@ Assembly assembleLens(const GaussianMixture& mixture, const AssemblyOptions& o, 
     if (m < 1) throw InputError("the mixture has no kernels");
     if (!(mixture.width_mm > 0.0) || !(mixture.height_mm > 0.0)) throw InputError("the mixture has no target rectangle");
     const int facets = facetsPerPatch(o);
+    validateSurfaceSize(o, m);
     auto report = [&](std::string_view stage, double f) {
         if (progress) progress(stage, f);
     };

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/json_file.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/io/image_io.h"
 #include "caustic/core/io/pfm.h"
@@ -53,6 +53,11 @@ void checkSurface(const Surface& s, const std::string& what) {
         throw InputError(what + ": index of refraction must be greater than 1, got " + std::to_string(s.ior));
     if (!(s.distance_mm > 0.0) || !std::isfinite(s.distance_mm))
         throw InputError(what + ": distance_mm must be positive, got " + std::to_string(s.distance_mm));
+    if (!(s.base_thickness_mm >= 0.0) || !std::isfinite(s.base_thickness_mm))
+        throw InputError(what + ": base_thickness_mm must be >= 0, got " + std::to_string(s.base_thickness_mm));
+    if (!(s.origin_mm.array().abs() <= kMaxSurfaceOriginMm).all())
+        throw InputError(what + ": origin_mm must lie within " + std::to_string(int(kMaxSurfaceOriginMm)) +
+                         " mm of the axis, got (" + std::to_string(s.origin_mm.x()) + ", " + std::to_string(s.origin_mm.y()) + ")");
     for (int j = 0; j < s.ny; ++j)
         for (int i = 0; i < s.nx; ++i) {
             const float t = s.at(i, j);
@@ -104,20 +109,16 @@ void writeSurface(const std::filesystem::path& pfm, const Surface& s) {
 Surface readSurface(const std::filesystem::path& pfm) {
     const std::string name = pfm.string();
     const std::filesystem::path side_path = sidecarPath(pfm);
-    std::ifstream in(side_path);
-    if (!in) throw InputError(side_path.string() + ": cannot open the surface's sidecar");
-    nlohmann::json side;
-    try {
-        in >> side;
-    } catch (const nlohmann::json::exception& e) {
-        throw InputError(side_path.string() + ": not valid JSON");
-    }
+    std::error_code ec;
+    if (!std::filesystem::exists(std::filesystem::symlink_status(side_path, ec)))
+        throw InputError(side_path.string() + ": no such file (the surface's sidecar, beside " + name + ")");
+    const nlohmann::json side = readJsonObjectFile(side_path, "a surface sidecar");
     auto number = [&](const char* key) {
-        if (!side.contains(key) || !side[key].is_number())
+        if (!side.contains(key) || !side.at(key).is_number())
             throw InputError(side_path.string() + ": missing or non-numeric \"" + key + "\"");
-        return side[key].get<double>();
+        return side.at(key).get<double>();
     };
-    if (side.value("frame", std::string()) != "optics")
+    if (!side.contains("frame") || side.at("frame") != "optics")
         throw InputError(side_path.string() + ": \"frame\" must be \"optics\"");
     FloatMap map = readPfm(pfm);
     Surface s;
@@ -128,14 +129,14 @@ Surface readSurface(const std::filesystem::path& pfm) {
     s.ior = number("ior");
     s.distance_mm = number("distance_mm");
     if (side.contains("origin_mm")) {
-        const auto& o = side["origin_mm"];
+        const auto& o = side.at("origin_mm");
         if (!o.is_array() || o.size() != 2 || !o[0].is_number() || !o[1].is_number())
             throw InputError(side_path.string() + ": \"origin_mm\" must be [x, y]");
         s.origin_mm = Eigen::Vector2d(o[0].get<double>(), o[1].get<double>());
     }
     if (side.contains("reflective")) {
-        if (!side["reflective"].is_boolean()) throw InputError(side_path.string() + ": \"reflective\" must be true or false");
-        s.reflective = side["reflective"].get<bool>();
+        if (!side.at("reflective").is_boolean()) throw InputError(side_path.string() + ": \"reflective\" must be true or false");
+        s.reflective = side.at("reflective").get<bool>();
     }
     const double w = number("width_mm"), h = number("height_mm");
     auto agrees = [&](double mm, int count) { return std::abs(mm - count * s.pixel_mm) <= 1e-6 * std::max(1.0, mm); };

@@ -15,6 +15,7 @@ void validate(const DesignJob& job, const std::string& where) {
     try {
         validate(job.decompose);
         validate(job.assembly);
+        validateSurfaceSize(job.assembly, job.decompose.gaussians);
     } catch (const InputError& e) {
         fail(e.what());
     }

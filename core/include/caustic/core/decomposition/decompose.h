@@ -13,6 +13,11 @@
 
 namespace caustic {
 
+// The target widths a lens can have (mm): outside them the EM's covariances
+// underflow or overflow long before anything could be milled.
+inline constexpr double kMinTargetWidthMm = 0.01;
+inline constexpr double kMaxTargetWidthMm = 1e4;
+
 struct DecomposeOptions {
     int gaussians = 1024;             // m: kernels, one micropatch each (the paper's 32 x 32)
     std::int64_t samples = 4'000'000; // n: points drawn in proportion to the light

@@ -13,13 +13,18 @@ struct ImageLoadOptions {
     // Refuse images with more pixels than this, from the header, before
     // allocating anything (a 10^5 x 10^5 header would otherwise ask for 40 GB).
     std::int64_t max_pixels = 100'000'000;
+    // Refuse images narrower or shorter than this, also from the header (a
+    // target must be at least the SSIM window: kMinTargetSidePx in target.h).
+    int min_side_px = 1;
+    std::string why_min_side;  // said in the message
 };
 
 // Loads a PNG (1-16 bit; grey, grey+alpha, palette, RGB, RGBA) or a JPEG and
 // decodes it to linear relative luminance in [0, 1]: the sRGB transfer function,
 // then Y = 0.2126 R + 0.7152 G + 0.0722 B. Alpha composites over black (a
 // transparent pixel sends no light). Throws InputError naming the file for a
-// missing, unreadable, truncated, zero-size or oversized image.
+// missing, unreadable, truncated, zero-size, undersized or oversized image, and
+// for a path that is not a regular file (user_files.h).
 Image loadLuminance(const std::filesystem::path& path, const ImageLoadOptions& options = {});
 
 // PNG encoders, in memory. Values are display-encoded in [0, 1] (clamped).

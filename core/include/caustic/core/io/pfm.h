@@ -21,7 +21,7 @@ std::string encodePfm(const FloatMap& map);
 
 // Parses "Pf" bytes of either endianness. `name` names the file in errors.
 // Throws InputError for a bad header, a colour ("PF") map, more than
-// `max_pixels` pixels (checked before allocating), or missing data.
+// `max_pixels` pixels (checked before allocating), or missing or trailing data.
 FloatMap decodePfm(const std::string& bytes, const std::string& name, std::int64_t max_pixels = 400'000'000);
 
 FloatMap readPfm(const std::filesystem::path& path, std::int64_t max_pixels = 400'000'000);

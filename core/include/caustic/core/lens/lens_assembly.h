@@ -60,6 +60,14 @@ void validate(const AssemblyOptions& options);
 // refinements, corrections), on the lens's base thickness.
 MicropatchOptions micropatchOptions(const AssemblyOptions& options);
 
+// The surface of a lens of m kernels is m patches of (patch / pixel)^2 samples.
+// More than this (the paper's lens has 25 M, and the assembly holds a few maps
+// of its size) is refused before anything is allocated: a pixel of 0.001 mm
+// would otherwise run out of memory slowly.
+inline constexpr std::int64_t kMaxSurfaceSamples = 100'000'000;
+// Throws InputError naming the sample count, the pixel and the patch.
+void validateSurfaceSize(const AssemblyOptions& options, std::int64_t kernels);
+
 struct ProxyHeights {
     std::vector<double> thickness_mm;         // T at each cell's centre
     std::vector<Eigen::Vector2d> gradients;   // each proxy's slope, aimed from that thickness

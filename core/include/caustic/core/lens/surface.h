@@ -42,10 +42,15 @@ struct SurfaceSample {
 };
 SurfaceSample sampleSurface(const Surface& s, double x_mm, double y_mm);
 
+// An origin farther than this (10 m) from the optical axis is a broken file,
+// not a lens: nothing mills there, and arithmetic on such positions overflows.
+inline constexpr double kMaxSurfaceOriginMm = 1e4;
+
 // Throws InputError naming `what` for a surface that cannot be a lens: no
 // samples, a sample count that disagrees with the data, a non-finite or
 // negative thickness (the message gives the first bad sample), a pitch <= 0,
-// an index of refraction <= 1 or a distance <= 0.
+// an index of refraction <= 1, a distance <= 0, a base thickness < 0 or not
+// finite, or an origin_mm not within kMaxSurfaceOriginMm.
 void checkSurface(const Surface& s, const std::string& what);
 
 // Files: SURFACE.pfm (float32 T in mm, rows bottom to top), SURFACE.json (the

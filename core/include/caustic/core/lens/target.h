@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 
+#include "caustic/core/io/image_io.h"
 #include "caustic/core/util/image.h"
 
 namespace caustic {
@@ -29,6 +30,17 @@ struct Target {
         return pixelCornerMm(col, row) + Eigen::Vector2d(0.5 * p, 0.5 * p);
     }
 };
+
+// A target picture is compared with its caustic by SSIM, whose window is 11
+// pixels (metrics.h): a smaller picture is refused as it is loaded, not after
+// the design. The options to load one with.
+inline constexpr int kMinTargetSidePx = 11;
+inline ImageLoadOptions targetImageOptions() {
+    ImageLoadOptions o;
+    o.min_side_px = kMinTargetSidePx;
+    o.why_min_side = "a target is compared with its caustic over an 11-pixel window";
+    return o;
+}
 
 // Lays `image` on the wall `width_mm` wide (its height follows from the aspect
 // ratio) with its lower-left corner at `origin_mm`. Throws InputError for a

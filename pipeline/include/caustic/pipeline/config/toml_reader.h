@@ -18,8 +18,16 @@
 namespace caustic::pipeline {
 
 // Parses a whole file. Throws InputError "FILE: no such file" or
-// "FILE:LINE:COLUMN: what" for a syntax error.
+// "FILE:LINE:COLUMN: what" for a syntax error; also for a path that is not a
+// regular file, more than kMaxConfigBytes (user_files.h), or tables nested
+// deeper than kMaxTomlDepth (checked before parsing).
 toml::table parseTomlFile(const std::filesystem::path& path);
+
+// How deep the tables and arrays of a TOML text nest, from its characters
+// alone (headers, dotted keys, inline tables and arrays; strings and comments
+// skipped): at least as deep as what a parser would build from it.
+int tomlNestingDepth(std::string_view text);
+inline constexpr int kMaxTomlDepth = 32;
 
 // The root may hold only `tables`, and each must be a table.
 void checkTables(const toml::table& root, const std::string& file, const std::set<std::string>& tables);
