@@ -15,7 +15,6 @@ void validate(const DesignJob& job, const std::string& where) {
     try {
         validate(job.decompose);
         validate(job.assembly);
-        validateSurfaceSize(job.assembly, job.decompose.gaussians);
     } catch (const InputError& e) {
         fail(e.what());
     }
@@ -47,6 +46,11 @@ void validate(const DesignJob& job, const std::string& where) {
         if (v && (!(*v > 0.0) || !std::isfinite(*v))) fail(std::string(key) + " must be > 0, got " + std::to_string(*v));
     if (!(m.dry_run_pixel_mm > 0.0) || !std::isfinite(m.dry_run_pixel_mm))
         fail("dry_run.pixel_mm must be > 0, got " + std::to_string(m.dry_run_pixel_mm));
+    try {
+        validateSurfaceSize(job.assembly, job.decompose.gaussians);  // after the lens's shape is known to be right
+    } catch (const InputError& e) {
+        fail(e.what());
+    }
 }
 
 DesignJob loadDesignJob(const std::optional<std::filesystem::path>& file, const std::optional<std::string>& mode) {
