@@ -6,6 +6,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <map>
+
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/rml1_writer.h"
 #include "postproc/postproc_test_support.h"
@@ -40,14 +42,16 @@ void expectRefused(const test::RunResult& r, const std::string& fragment, const 
     EXPECT_EQ(r.err.find("internal error"), std::string::npos) << what << ": " << r.err;
 }
 
-// Every file under `dir` with its bytes (or its kind, for what is not a file).
-std::map<std::string, std::string> snapshot(const fs::path& dir) {
+// Every entry under `dir` with its bytes (or its kind, for what is not a
+// regular file), stderr.txt aside: to check that a refusal changed nothing.
+std::map<std::string, std::string> snapshotOf(const fs::path& dir) {
     std::map<std::string, std::string> out;
     for (const auto& e : fs::recursive_directory_iterator(dir)) {
         const std::string name = fs::relative(e.path(), dir).string();
         if (name == "stderr.txt") continue;
         out[name] = e.is_symlink()        ? "symlink " + fs::read_symlink(e.path()).string()
                     : e.is_regular_file() ? test::readBytes(e.path())
+                    : e.is_directory()    ? "directory"
                     : e.is_fifo()         ? "fifo"
                                           : "other";
     }
@@ -70,13 +74,13 @@ TEST_F(CliHostile, NonRegularOutputsAreNeverReplaced) {
     ASSERT_EQ(::mkfifo((dir / "fifo.stl").c_str(), 0600), 0);
     fs::create_symlink(dir / "fifo.stl", dir / "link.stl");
     fs::create_directory(dir / "dir.stl");
-    const auto before = snapshot(dir.path());
+    const auto before = snapshotOf(dir.path());
     for (const char* out : {"fifo.stl", "link.stl", "dir.stl"})
         expectRefused(runCaustic("mesh " + q(dir / "s.pfm") + " -o " + q(dir / out), dir.path()), "refusing to replace",
                       out);
     expectRefused(runCaustic("estimate " + q(dir / "job.rml") + " --json " + q(dir / "fifo.stl"), dir.path()),
                   "is a FIFO", "estimate --json FIFO");
-    EXPECT_TRUE(snapshot(dir.path()) == before) << "a file changed, appeared or went";
+    EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
     // /dev/null is only looked at here (stat before and after): the refusal comes
     // from the shared check, before anything is opened.
     struct stat a {}, b {};
@@ -91,7 +95,7 @@ TEST_F(CliHostile, NonRegularOutputsAreNeverReplaced) {
 TEST_F(CliHostile, NoCommandWritesOverItsOwnInputs) {
     fs::create_hard_link(dir / "in.png", dir / "hard.png");
     fs::create_hard_link(dir / "in.png", dir / "m-render.png");
-    const auto before = snapshot(dir.path());
+    const auto before = snapshotOf(dir.path());
     const std::string rml = q(dir / "job.rml"), s = q(dir / "s.pfm");
     const std::vector<std::pair<std::string, std::string>> cases{
         {"estimate " + rml + " --json " + rml, "is also an input"},
@@ -108,7 +112,7 @@ TEST_F(CliHostile, NoCommandWritesOverItsOwnInputs) {
     expectRefused(runCaustic("design " + q(dir / "caustic.png") + " -o " + q(dir.path()), dir.path()),
                   "caustic.png: is also an input", "design over its picture");
     fs::rename(dir / "caustic.png", dir / "hard.png");
-    EXPECT_TRUE(snapshot(dir.path()) == before) << "a file changed, appeared or went";
+    EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
 }
 
 TEST_F(CliHostile, NonRegularAndOversizedInputsAreRefusedWithoutBlocking) {
@@ -120,7 +124,7 @@ TEST_F(CliHostile, NonRegularAndOversizedInputsAreRefusedWithoutBlocking) {
     std::string deep = "[a";
     for (int k = 0; k < 100000; ++k) deep += ".a";
     test::writeBytes(dir / "deep.toml", deep + "]\n");
-    const auto before = snapshot(dir.path());
+    const auto before = snapshotOf(dir.path());
     const std::string img = q(dir / "in.png"), out = " -o " + q(dir / "out");
     const std::vector<std::pair<std::string, std::string>> cases{
         {"design " + q(dir / "fifo.png") + out, "is a FIFO, not an image"},
@@ -135,14 +139,14 @@ TEST_F(CliHostile, NonRegularAndOversizedInputsAreRefusedWithoutBlocking) {
         {"send --simulate " + q(dir / "job.rml") + " --journal " + q(dir / "job.toml"), "job.toml: exists and is a directory"},
     };
     for (const auto& [args, fragment] : cases) expectRefused(runCaustic(args, dir.path()), fragment, args);
-    EXPECT_TRUE(snapshot(dir.path()) == before) << "a file changed, appeared or went";
+    EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
 }
 
 TEST_F(CliHostile, ValuesThatCannotMakeALensAreRefusedUpfront) {
     writePicture(dir / "tiny.png", 10);
     test::writeBytes(dir / "fine.toml", "[lens]\npixel_mm = 0.001\n");
     test::writeBytes(dir / "side.json", "[1, 2]");
-    const auto before = snapshot(dir.path());
+    const auto before = snapshotOf(dir.path());
     const std::string out = " -o " + q(dir / "out");
     const std::vector<std::pair<std::string, std::string>> cases{
         {"design " + q(dir / "tiny.png") + out, "tiny.png: image is 10 x 10 pixels; at least 11 x 11"},
@@ -156,7 +160,7 @@ TEST_F(CliHostile, ValuesThatCannotMakeALensAreRefusedUpfront) {
         {"-v frobnicate", "unknown command 'frobnicate'"},
     };
     for (const auto& [args, fragment] : cases) expectRefused(runCaustic(args, dir.path()), fragment, args);
-    EXPECT_TRUE(snapshot(dir.path()) == before) << "a file changed, appeared or went";
+    EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
 }
 
 TEST_F(CliHostile, TheSurroundingsRefusingIsNotAnInternalError) {
