@@ -9,6 +9,7 @@
 #include "caustic/core/io/json_file.h"
 #include "caustic/core/util/error.h"
 #include "caustic/planner/toolpath_io.h"
+#include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
 #include "cli/estimate_command.h"
 #include "caustic/pipeline/config/machine_config.h"

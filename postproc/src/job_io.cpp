@@ -1,12 +1,11 @@
 #include "caustic/postproc/job_io.h"
 
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/json_file.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
 
@@ -108,15 +107,11 @@ void writeJobFile(const std::filesystem::path& path, const Job& job) {
 }
 
 Job readJobFile(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
     const std::string what = path.string();
-    if (!in) throw InputError(what + ": cannot read the job");
-    std::ostringstream s;
-    s << in.rdbuf();
+    const nlohmann::json j = readJsonObjectFile(path, "a job sidecar");
     Job job;
     try {
-        const nlohmann::json j = nlohmann::json::parse(s.str());
-        if (!j.is_object() || !j.contains("format") || j.at("format") != "caustic-job 1")
+        if (!j.contains("format") || j.at("format") != "caustic-job 1")
             throw InputError(what + ": not a caustic job sidecar (format \"caustic-job 1\")");
         job.language = planner::parseLanguage(j.at("language").get<std::string>(), what + " language");
         job.machine = j.at("machine").get<std::string>();

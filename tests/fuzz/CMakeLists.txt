@@ -18,11 +18,15 @@ add_link_options(-fsanitize=fuzzer,address,undefined)
 include_directories(${ROOT}/core/include ${ROOT}/planner/include ${ROOT}/postproc/include
                     ${ROOT}/postproc/src ${ROOT}/machine/include ${ROOT}/apps ${ROOT}/pipeline/include)
 
+# How every reader opens the user's file (core/io/user_files.h).
+add_library(fuzz_user_files STATIC ${ROOT}/core/src/io/user_files.cpp)
+
 # The program parsers (RML-1, G-code) and what they read the machine with.
 add_library(fuzz_program_parsers STATIC
   ${ROOT}/postproc/src/program.cpp ${ROOT}/postproc/src/program_reader.cpp
   ${ROOT}/postproc/src/rml1_reader.cpp ${ROOT}/postproc/src/gcode_reader.cpp
-  ${ROOT}/planner/src/machine.cpp ${ROOT}/core/src/io/user_files.cpp)
+  ${ROOT}/planner/src/machine.cpp)
+target_link_libraries(fuzz_program_parsers PUBLIC fuzz_user_files)
 
 # caustic_fuzzer(NAME LIBRARIES...): fuzz_NAME.cpp linked with LIBRARIES.
 function(caustic_fuzzer name)
@@ -35,4 +39,16 @@ caustic_fuzzer(gcode_parser fuzz_program_parsers)
 
 # The job journal's parser (machine/journal.h), what `send --resume` reads.
 add_library(fuzz_journal_parser STATIC ${ROOT}/machine/src/journal.cpp)
+target_link_libraries(fuzz_journal_parser PUBLIC fuzz_user_files)
 caustic_fuzzer(journal fuzz_journal_parser)
+
+# The TOML config readers (job, material, machine, tool, stock; pipeline/config)
+# with the validators they end in.
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED CONFIG)
+file(GLOB FUZZ_CONFIG_SOURCES ${ROOT}/pipeline/src/config/*.cpp)
+add_library(fuzz_config_readers STATIC ${FUZZ_CONFIG_SOURCES}
+  ${ROOT}/planner/src/machine.cpp ${ROOT}/planner/src/cutter.cpp ${ROOT}/planner/src/stock.cpp
+  ${ROOT}/core/src/lens/lens_assembly.cpp ${ROOT}/core/src/decomposition/decompose.cpp)
+target_link_libraries(fuzz_config_readers PUBLIC fuzz_user_files Eigen3::Eigen tomlplusplus::tomlplusplus)
+caustic_fuzzer(config_files fuzz_config_readers)

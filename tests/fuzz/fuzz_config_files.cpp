@@ -5,7 +5,7 @@
 //    crashes (toml++'s recursion is bounded by the nesting check before parsing);
 //  - tomlNestingDepth, which that check uses, is never below the depth of the
 //    tree toml++ builds from the same bytes.
-// Built against the caustic libraries (caustic::cli); seeds in seeds/config_files/,
+// Built by tests/fuzz/CMakeLists.txt (fuzz_config_readers); seeds in seeds/config_files/,
 // dictionary config_files.dict.
 
 #include <sys/mman.h>
