@@ -43,12 +43,16 @@ target_link_libraries(fuzz_journal_parser PUBLIC fuzz_user_files)
 caustic_fuzzer(journal fuzz_journal_parser)
 
 # The TOML config readers (job, material, machine, tool, stock; pipeline/config)
-# with the validators they end in.
-find_package(Eigen3 REQUIRED NO_MODULE)
+# with the option checks they end in.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED CONFIG)
+find_package(fmt REQUIRED CONFIG)
 file(GLOB FUZZ_CONFIG_SOURCES ${ROOT}/pipeline/src/config/*.cpp)
 add_library(fuzz_config_readers STATIC ${FUZZ_CONFIG_SOURCES}
-  ${ROOT}/planner/src/machine.cpp ${ROOT}/planner/src/cutter.cpp ${ROOT}/planner/src/stock.cpp
-  ${ROOT}/core/src/lens/lens_assembly.cpp ${ROOT}/core/src/decomposition/decompose.cpp)
-target_link_libraries(fuzz_config_readers PUBLIC fuzz_user_files Eigen3::Eigen tomlplusplus::tomlplusplus)
+  ${ROOT}/core/src/lens/lens_options.cpp ${ROOT}/core/src/simulation/trace_options.cpp
+  ${ROOT}/core/src/decomposition/decompose_options.cpp ${ROOT}/core/src/util/format.cpp
+  ${ROOT}/planner/src/machine.cpp ${ROOT}/planner/src/cutter.cpp ${ROOT}/planner/src/stock.cpp)
+target_compile_definitions(fuzz_config_readers PUBLIC EIGEN_MPL2_ONLY)
+target_link_libraries(fuzz_config_readers PUBLIC fuzz_user_files Eigen3::Eigen tomlplusplus::tomlplusplus
+                      fmt::fmt)
 caustic_fuzzer(config_files fuzz_config_readers)

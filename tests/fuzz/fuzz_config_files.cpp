@@ -11,6 +11,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -58,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // The bound holds for whatever toml++ accepts (within its own nesting limit).
     if (pipeline::tomlNestingDepth(bytes) <= pipeline::kMaxTomlDepth) {
         try {
-            const toml::table root = toml::parse(bytes, "fuzz.toml");
+            const toml::table root = toml::parse(bytes, std::string_view("fuzz.toml"));
             require(depthOf(root, 0) <= pipeline::tomlNestingDepth(bytes));
         } catch (const toml::parse_error&) {
         }

@@ -30,14 +30,6 @@ double truncatedCovarianceFactor(double k) {
     return (1.0 - (1.0 + 0.5 * k * k) * e) / (1.0 - e);
 }
 
-const char* toString(PatchMap map) { return map == PatchMap::separable ? "separable" : "concentric"; }
-
-PatchMap parsePatchMap(const std::string& name) {
-    if (name == "concentric") return PatchMap::concentric;
-    if (name == "separable") return PatchMap::separable;
-    throw InputError("patch map must be \"concentric\" or \"separable\", got \"" + name + "\"");
-}
-
 namespace {
 double normalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 }  // namespace

@@ -743,20 +743,6 @@ void sampleTracedFaceRow(const Surface& s, SurfaceNormals normals, double y_mm, 
     }
 }
 
-const char* toString(SurfaceNormals normals) {
-    switch (normals) {
-        case SurfaceNormals::bilinear: return "bilinear";
-        case SurfaceNormals::smooth: return "smooth";
-    }
-    return "?";
-}
-
-SurfaceNormals parseSurfaceNormals(const std::string& name) {
-    if (name == "bilinear") return SurfaceNormals::bilinear;
-    if (name == "smooth") return SurfaceNormals::smooth;
-    throw InputError("surface normals must be bilinear or smooth, got '" + name + "'");
-}
-
 double fresnelTransmittance(double n1, double n2, double cos_i, double cos_t) {
     const double a = n1 * cos_i, b = n2 * cos_t, c = n2 * cos_i, d = n1 * cos_t;
     const double rs = (a - b) / (a + b), rp = (c - d) / (c + d);

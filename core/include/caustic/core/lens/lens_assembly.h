@@ -56,6 +56,10 @@ struct AssemblyOptions {
 // not above the lens.
 void validate(const AssemblyOptions& options);
 
+// Samples per patch side: patch / pixel, which must be a whole number >= 2
+// (InputError otherwise).
+int facetsPerPatch(const AssemblyOptions& options);
+
 // The micropatch design these options ask for (size, facets, optics, map,
 // refinements, corrections), on the lens's base thickness.
 MicropatchOptions micropatchOptions(const AssemblyOptions& options);
