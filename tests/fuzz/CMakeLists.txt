@@ -18,15 +18,18 @@ add_link_options(-fsanitize=fuzzer,address,undefined)
 include_directories(${ROOT}/core/include ${ROOT}/planner/include ${ROOT}/postproc/include
                     ${ROOT}/postproc/src ${ROOT}/machine/include ${ROOT}/apps ${ROOT}/pipeline/include)
 
-# How every reader opens the user's file (core/io/user_files.h).
-add_library(fuzz_user_files STATIC ${ROOT}/core/src/io/user_files.cpp)
+find_package(fmt REQUIRED CONFIG)
+
+# How every reader opens the user's file (core/io/user_files.h) and spells numbers (core/util/format.h).
+add_library(fuzz_core_basics STATIC ${ROOT}/core/src/io/user_files.cpp ${ROOT}/core/src/util/format.cpp)
+target_link_libraries(fuzz_core_basics PUBLIC fmt::fmt)
 
 # The program parsers (RML-1, G-code) and what they read the machine with.
 add_library(fuzz_program_parsers STATIC
   ${ROOT}/postproc/src/program.cpp ${ROOT}/postproc/src/program_reader.cpp
   ${ROOT}/postproc/src/rml1_reader.cpp ${ROOT}/postproc/src/gcode_reader.cpp
-  ${ROOT}/planner/src/machine.cpp)
-target_link_libraries(fuzz_program_parsers PUBLIC fuzz_user_files)
+  ${ROOT}/postproc/src/dialect.cpp ${ROOT}/planner/src/machine.cpp)
+target_link_libraries(fuzz_program_parsers PUBLIC fuzz_core_basics)
 
 # caustic_fuzzer(NAME LIBRARIES...): fuzz_NAME.cpp linked with LIBRARIES.
 function(caustic_fuzzer name)
@@ -39,20 +42,18 @@ caustic_fuzzer(gcode_parser fuzz_program_parsers)
 
 # The job journal's parser (machine/journal.h), what `send --resume` reads.
 add_library(fuzz_journal_parser STATIC ${ROOT}/machine/src/journal.cpp)
-target_link_libraries(fuzz_journal_parser PUBLIC fuzz_user_files)
+target_link_libraries(fuzz_journal_parser PUBLIC fuzz_core_basics)
 caustic_fuzzer(journal fuzz_journal_parser)
 
 # The TOML config readers (job, material, machine, tool, stock; pipeline/config)
 # with the option checks they end in.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED CONFIG)
-find_package(fmt REQUIRED CONFIG)
 file(GLOB FUZZ_CONFIG_SOURCES ${ROOT}/pipeline/src/config/*.cpp)
 add_library(fuzz_config_readers STATIC ${FUZZ_CONFIG_SOURCES}
   ${ROOT}/core/src/lens/lens_options.cpp ${ROOT}/core/src/simulation/trace_options.cpp
-  ${ROOT}/core/src/decomposition/decompose_options.cpp ${ROOT}/core/src/util/format.cpp
+  ${ROOT}/core/src/decomposition/decompose_options.cpp
   ${ROOT}/planner/src/machine.cpp ${ROOT}/planner/src/cutter.cpp ${ROOT}/planner/src/stock.cpp)
 target_compile_definitions(fuzz_config_readers PUBLIC EIGEN_MPL2_ONLY)
-target_link_libraries(fuzz_config_readers PUBLIC fuzz_user_files Eigen3::Eigen tomlplusplus::tomlplusplus
-                      fmt::fmt)
+target_link_libraries(fuzz_config_readers PUBLIC fuzz_core_basics Eigen3::Eigen tomlplusplus::tomlplusplus)
 caustic_fuzzer(config_files fuzz_config_readers)
