@@ -1,9 +1,18 @@
 #include "cli/run_command.h"
 
+#include <fcntl.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
 #include "caustic/core/io/atomic_file.h"
+#include "caustic/core/io/file_manifest.h"
+#include "caustic/core/io/json_file.h"
+#include "caustic/core/io/signal_cleanup.h"
 #include "caustic/core/util/error.h"
 #include "caustic/pipeline/run.h"
 #include "cli/progress_bar.h"
@@ -25,29 +34,62 @@ struct StagingGuard {
 };
 
 // Whether `out` holds an earlier run to replace (false: absent or empty); throws
-// InputError for anything else there.
+// InputError for anything else there. A run is recognised by its run.json, which
+// lists every file the run wrote with its size and hash: a directory holding
+// anything else (the user's picture, notes, an edited program) is not replaced.
 bool replacesEarlierRun(const fs::path& out, const fs::path& given) {
-    if (!fs::exists(out)) return false;
-    if (!fs::is_directory(out)) throw InputError(given.string() + ": exists and is not a directory");
+    const fs::file_status st = fs::symlink_status(out);
+    if (!fs::exists(st)) return false;
+    if (fs::is_symlink(st)) throw InputError(given.string() + ": is a symlink; give the directory itself");
+    if (!fs::is_directory(st)) throw InputError(given.string() + ": exists and is not a directory");
     if (fs::is_empty(out)) return false;
-    if (!fs::exists(out / "run.json"))
+    const fs::path record = out / "run.json";
+    if (!fs::exists(fs::symlink_status(record)))
         throw InputError(given.string() +
                          ": exists, is not empty and is not an earlier run (no run.json); choose another directory");
+    const nlohmann::json j = readJsonObjectFile(record, "a run's record");
+    if (!j.contains("files"))
+        throw InputError(record.string() + ": lists no files of a run, so " + given.string() +
+                         " is not recognisably an earlier run; choose another directory");
+    const std::string difference = manifestDifference(out, manifestFromJson(j.at("files"), record.string()), {"run.json"});
+    if (!difference.empty())
+        throw InputError(given.string() + ": holds more than an earlier run (" + difference +
+                         "); choose another directory");
     return true;
 }
 
-// The staging directory into place, over an earlier run if `replace`.
+// The run's inputs may not lie in the directory it replaces.
+void requireOutsideOf(const fs::path& out, const std::vector<fs::path>& inputs) {
+    const fs::path dir = fs::weakly_canonical(out);
+    for (const fs::path& in : inputs) {
+        const fs::path file = fs::weakly_canonical(in);
+        const auto [d, f] = std::mismatch(dir.begin(), dir.end(), file.begin(), file.end());
+        if (d == dir.end())
+            throw InputError(in.string() + ": is inside the output directory " + out.string() +
+                             ", which the run replaces; choose another directory");
+    }
+}
+
+// The staging directory into place, over an earlier run if `replace`. The swap
+// is atomic: at every moment `out` holds the earlier run or the new one, and
+// the earlier one ends at `stage`, to be removed.
 void moveIntoPlace(const fs::path& stage, const fs::path& out, bool replace) {
-    if (replace) {
-        const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old-" + std::to_string(::getpid()));
-        fs::remove_all(old);
-        fs::rename(out, old);
-        fs::rename(stage, out);
-        fs::remove_all(old);
-    } else {
+    if (!replace) {
         if (fs::exists(out)) fs::remove(out);  // empty
         fs::rename(stage, out);
+        return;
     }
+    if (::renameat2(AT_FDCWD, stage.c_str(), AT_FDCWD, out.c_str(), RENAME_EXCHANGE) == 0) {
+        fs::remove_all(stage);
+        return;
+    }
+    if (errno != EINVAL && errno != ENOSYS)
+        throw InputError(out.string() + ": cannot replace the earlier run: " + std::strerror(errno));
+    // A filesystem without the exchange: the earlier run aside, the new one in, the earlier one gone.
+    const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old-" + std::to_string(::getpid()));
+    fs::rename(out, old);
+    fs::rename(stage, out);
+    fs::remove_all(old);
 }
 
 }  // namespace
@@ -69,9 +111,13 @@ void runRun(const RunCommand& c, bool show_progress) {
     const fs::path out_abs = fs::absolute(c.output_dir).lexically_normal();
     const fs::path out = out_abs.filename().empty() ? out_abs.parent_path() : out_abs;
     const bool replace = replacesEarlierRun(out, c.output_dir);
+    std::vector<fs::path> inputs{c.image};
+    if (c.job) inputs.push_back(*c.job);
+    requireOutsideOf(out, inputs);
     const std::string tag = "." + out.filename().string() + ".partial-" + std::to_string(::getpid());
     StagingGuard guard{out.parent_path() / tag};
     const fs::path stage = guard.dir;
+    const SignalCleanup on_signal(stage);  // Ctrl-C leaves no staging directory
     fs::create_directories(out.parent_path());
     fs::remove_all(stage);
     fs::create_directories(stage);
@@ -82,7 +128,9 @@ void runRun(const RunCommand& c, bool show_progress) {
 
     clock.begin("finish");
     writeFileAtomically(stage / "index.html", r.html);
-    writeFileAtomically(stage / "run.json", pipeline::runJson(r).dump(2) + "\n");
+    nlohmann::json record = pipeline::runJson(r);
+    record["files"] = toJson(manifestOf(stage));  // how a later run recognises this one
+    writeFileAtomically(stage / "run.json", record.dump(2) + "\n");
     moveIntoPlace(stage, out, replace);
     guard.keep = true;
     clock.end();

@@ -2,11 +2,17 @@
 // one line on stderr, exit status 2, and nothing of the user's changed.
 // One test per class of failure (issue 14, section 2).
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <map>
+#include <nlohmann/json.hpp>
+
+#include "caustic/core/io/file_manifest.h"
 
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/rml1_writer.h"
@@ -173,6 +179,76 @@ TEST_F(CliHostile, TheSurroundingsRefusingIsNotAnInternalError) {
                                  q(fs::path(CAUSTIC_SOURCE_DIR) / "configs/jobs/small.toml"),
                              dir.path()),
                   "/proc", "run -o /proc/x");
+}
+
+// An earlier run's directory, as the test makes it: `files` and a run.json that
+// lists them (what `caustic run` records), plus `extra` written after.
+void writeEarlierRun(const fs::path& out, const std::map<std::string, std::string>& files) {
+    fs::create_directories(out);
+    for (const auto& [name, bytes] : files) test::writeBytes(out / name, bytes);
+    const nlohmann::json record{{"files", toJson(manifestOf(out))}};
+    test::writeBytes(out / "run.json", record.dump(2) + "\n");
+}
+
+TEST_F(CliHostile, RunReplacesOnlyARecognisedEarlierRunAndNeverItsInputs) {
+    const std::string job = " --job " + q(fs::path(CAUSTIC_SOURCE_DIR) / "configs/jobs/small.toml");
+    // A folder that merely holds a run.json.
+    fs::create_directories(dir / "a");
+    test::writeBytes(dir / "a" / "run.json", "{}\n");
+    test::writeBytes(dir / "a" / "thesis.tex", "years of work\n");
+    // A real earlier run to which the user added a file, and one of which a file was edited.
+    writeEarlierRun(dir / "b", {{"index.html", "<p>run</p>"}, {"lens.pfm", "PF"}});
+    test::writeBytes(dir / "b" / "notes.txt", "mine\n");
+    writeEarlierRun(dir / "c", {{"index.html", "<p>run</p>"}, {"lens.rml", "PA;"}});
+    test::writeBytes(dir / "c" / "lens.rml", "PA;PU0,0;\n");
+    // An earlier run that holds the picture the new run is given.
+    writeEarlierRun(dir / "d", {{"target.png", test::readBytes(dir / "in.png")}});
+    fs::create_directories(dir / "e");
+    fs::create_directory_symlink(dir / "e", dir / "link");
+    const auto before = snapshotOf(dir.path());
+    const std::string img = q(dir / "in.png");
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {"run " + img + " -o " + q(dir / "a") + job, "a/run.json: lists no files of a run"},
+        {"run " + img + " -o " + q(dir / "b") + job, "notes.txt was not written by the run"},
+        {"run " + img + " -o " + q(dir / "c") + job, "lens.rml has changed since the run wrote it"},
+        {"run " + q(dir / "d" / "target.png") + " -o " + q(dir / "d") + job, "target.png: is inside the output directory"},
+        {"run " + img + " -o " + q(dir / "link") + job, "link: is a symlink"},
+    };
+    for (const auto& [args, fragment] : cases) expectRefused(runCaustic(args, dir.path()), fragment, args);
+    EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
+}
+
+// Ctrl-C (or a kill) while `run` works in its staging directory: the process
+// dies of the signal and leaves nothing, neither the staging directory nor a
+// temporary file.
+TEST_F(CliHostile, AnInterruptedRunLeavesNothingBehind) {
+    const std::string job = (fs::path(CAUSTIC_SOURCE_DIR) / "configs/jobs/small.toml").string();
+    const std::string image = (dir / "in.png").string(), out = (dir / "out").string();
+    for (const int sig : {SIGINT, SIGTERM}) {
+        const auto before = snapshotOf(dir.path());
+        const pid_t pid = ::fork();
+        if (pid == 0) {
+            const int null = ::open("/dev/null", O_WRONLY);
+            ::dup2(null, 2);
+            ::execl(CAUSTIC_BINARY, CAUSTIC_BINARY, "run", image.c_str(), "-o", out.c_str(), "--job", job.c_str(), "-q",
+                    static_cast<char*>(nullptr));
+            ::_exit(127);
+        }
+        // Until the staging directory holds some of the run's work (a bound on a hang, not a timing).
+        auto staged = [&] {
+            for (const auto& e : fs::directory_iterator(dir.path()))
+                if (e.path().filename().string().starts_with(".out.partial-") && !fs::is_empty(e.path())) return true;
+            return false;
+        };
+        bool at_work = false;
+        for (int k = 0; k < 60000 && !(at_work = staged()); ++k) ::usleep(1000);
+        ASSERT_TRUE(at_work) << "the run never staged anything";
+        ASSERT_EQ(::kill(pid, sig), 0);
+        int status = 0;
+        ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+        EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == sig) << "status " << status;
+        EXPECT_TRUE(snapshotOf(dir.path()) == before) << "the interrupted run left something";
+    }
 }
 
 }  // namespace

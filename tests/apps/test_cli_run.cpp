@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 
+#include "caustic/core/io/file_manifest.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/pipeline/run.h"
@@ -48,10 +49,10 @@ TEST(CliRun, StandardStockThicknesses) {
 TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
     TempDir dir;
     const auto out = dir / "out";
-    // An earlier run's directory is replaced whole.
+    // An earlier run's directory (recognised: its run.json lists what it holds) is replaced whole.
     std::filesystem::create_directories(out);
-    writeBytes(out / "run.json", "{}\n");
     writeBytes(out / "stale.txt", "from before\n");
+    writeBytes(out / "run.json", nlohmann::json{{"files", toJson(manifestOf(out))}}.dump() + "\n");
     const auto r = runCaustic("run " + q(kSource + "/examples/letter-f.png") + " -o " + q(out) + " --job " +
                                   q(kSource + "/configs/jobs/small.toml") + " -q",
                               dir.path());
@@ -87,6 +88,9 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
 
     std::ifstream in(out / "run.json");
     const nlohmann::json j = nlohmann::json::parse(in);
+    // run.json lists every file of the run, as a later run recognises it.
+    EXPECT_EQ(manifestDifference(out, manifestFromJson(j.at("files"), "run.json"), {"run.json"}), "");
+    EXPECT_GT(j.at("files").size(), 10u);
     ASSERT_EQ(j["focus"].size(), 5u);
     EXPECT_DOUBLE_EQ(j["focus"][2]["distance_mm"].get<double>(), 250.0);
     // In focus the caustic is closest to the target.
