@@ -657,6 +657,7 @@ void runDeviceSim(const DeviceSimCommand& c) {
     device.keepMoves(false);
     std::FILE* log = nullptr;
     if (c.log) {
+        checkOutputs({*c.log}, {});  // appended to, so never a device, a FIFO or a directory
         log = std::fopen(c.log->c_str(), "a");
         if (!log) throw InputError(c.log->string() + ": cannot write the log");
     }

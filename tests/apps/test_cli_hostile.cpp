@@ -86,6 +86,8 @@ TEST_F(CliHostile, NonRegularOutputsAreNeverReplaced) {
                       out);
     expectRefused(runCaustic("estimate " + q(dir / "job.rml") + " --json " + q(dir / "fifo.stl"), dir.path()),
                   "is a FIFO", "estimate --json FIFO");
+    expectRefused(runCaustic("device-sim --port-file " + q(dir / "port") + " --log " + q(dir / "fifo.stl"), dir.path()),
+                  "is a FIFO", "device-sim --log FIFO");
     EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
     // /dev/null is only looked at here (stat before and after): the refusal comes
     // from the shared check, before anything is opened.
