@@ -64,6 +64,7 @@ TEST(DesignJob, PaperFileEqualsTheBuiltInDefaults) {
     EXPECT_EQ(job.simulate_normals, d.simulate_normals);
     EXPECT_EQ(job.mesh_grid_mm, d.mesh_grid_mm);
     EXPECT_EQ(job.mesh_format, d.mesh_format);
+    EXPECT_EQ(job.source_deg, d.source_deg);
     // The material file gives PMMA's index, the built-in default.
     cli::DesignCommand c;
     c.job = kSource + "/configs/jobs/paper.toml";
@@ -116,6 +117,7 @@ TEST(DesignCommand, BadJobsAreOneLineAndWriteNothing) {
         {absolute(edit("patch_mm = 2.8", "patch_mm = 30.0")), "larger than the lens"},
         {absolute(edit("pixel_mm = 0.02", "pixel_mm = 0.02\ndistance_mm = 0.0")), "distance to the wall must be > 0"},
         {absolute(edit("[lens]", "[lenz]")), "unknown table [lenz]"},
+        {absolute(edit("source_deg = 0.53", "source_deg = 45.0")), "light.source_deg must be between 0 and 30 degrees"},
         {edit("material = \"../materials/pmma.toml\"", "material = \"glass.toml\""), "glass.toml"},
     };
     for (std::size_t i = 0; i < cases.size(); ++i) {

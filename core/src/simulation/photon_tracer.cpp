@@ -794,8 +794,9 @@ void checkTrace(const Surface& s, const TraceOptions& o, const double* thickest_
             throw InputError("distance to the wall (" + general(d) + " mm) must exceed the lens's thickness (" +
                              general(thickest) + " mm)");
     }
-    if (!(o.source_deg >= 0.0 && o.source_deg <= 30.0))
-        throw InputError("light source's angular diameter must be between 0 and 30 degrees, got " + general(o.source_deg));
+    if (!(o.source_deg >= 0.0 && o.source_deg <= kMaxSourceDeg))
+        throw InputError("light source's angular diameter must be between 0 and " + general(kMaxSourceDeg) +
+                         " degrees, got " + general(o.source_deg));
     if (!(o.emission_margin_mm >= 0.0) || !std::isfinite(o.emission_margin_mm))
         throw InputError("emission margin must be a finite number of mm >= 0, got " + general(o.emission_margin_mm));
     if (o.point_light) {

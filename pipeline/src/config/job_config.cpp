@@ -5,10 +5,39 @@
 #include <string>
 
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/pipeline/config/material_config.h"
 #include "caustic/pipeline/config/toml_reader.h"
 
 namespace caustic::pipeline {
+namespace {
+
+// [light] source_deg, or source_size_mm with source_distance_mm: one of the two.
+void readLightSource(TableReader& r, const std::string& file, double& source_deg) {
+    double deg = source_deg, size_mm = 0.0, distance_mm = 0.0;
+    const bool by_angle = r.read("source_deg", deg);
+    const bool by_size = r.read("source_size_mm", size_mm);
+    const bool by_distance = r.read("source_distance_mm", distance_mm);
+    if (by_angle && (by_size || by_distance))
+        throw InputError(file + ": light.source_deg or light.source_size_mm + light.source_distance_mm, not both");
+    if (by_size != by_distance)
+        throw InputError(file + ": light.source_size_mm and light.source_distance_mm go together: give both");
+    if (!by_size) {
+        source_deg = deg;  // checked with the whole job
+        return;
+    }
+    try {
+        source_deg = sourceAngularDiameterDeg(size_mm, distance_mm);
+    } catch (const InputError& e) {
+        throw InputError(file + ": light: " + e.what());
+    }
+    if (source_deg > kMaxSourceDeg)
+        throw InputError(file + ": light.source_size_mm = " + general(size_mm) + " at source_distance_mm = " +
+                         general(distance_mm) + " is " + general(source_deg) + " degrees across, more than " +
+                         general(kMaxSourceDeg));
+}
+
+}  // namespace
 
 void validate(const DesignJob& job, const std::string& where) {
     auto fail = [&](const std::string& what) { throw InputError(where + ": " + what); };
@@ -34,6 +63,9 @@ void validate(const DesignJob& job, const std::string& where) {
     if (a.patch_mm > job.decompose.width_mm && job.lens_width_mm == 0.0)
         fail("lens.patch_mm = " + std::to_string(a.patch_mm) + " is larger than the lens (target.width_mm = " +
              std::to_string(job.decompose.width_mm) + ")");
+    if (!(job.source_deg >= 0.0 && job.source_deg <= kMaxSourceDeg))
+        fail("light.source_deg must be between 0 and " + general(kMaxSourceDeg) + " degrees, got " +
+             general(job.source_deg));
     if (job.simulate_photons < 1) fail("simulate.photons must be >= 1");
     if (!(job.mesh_grid_mm > 0.0) || !std::isfinite(job.mesh_grid_mm)) fail("mesh.grid_mm must be > 0");
     if (job.mesh_format != "stl" && job.mesh_format != "obj" && job.mesh_format != "ply")
@@ -132,6 +164,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         r.read("y_mm", y);
         r.read("z_mm", z);
         a.optics.light.position_mm = {x, y, z};
+        readLightSource(r, file, job.source_deg);
         r.rejectUnknown();
     }
     if (const toml::table* t = root["assembly"].as_table()) {

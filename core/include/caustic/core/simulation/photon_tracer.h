@@ -66,6 +66,11 @@ enum class SurfaceNormals {
     smooth,
 };
 
+// The sun's angular diameter seen from the earth (degrees), and the largest
+// source the tracer takes (degrees; beyond it a "source" is a room's light).
+constexpr double kSunSourceDeg = 0.53;
+constexpr double kMaxSourceDeg = 30.0;
+
 struct TraceOptions {
     std::int64_t photons = 10'000'000;  // about this many: a grid of strata, one jittered photon each
     std::uint64_t seed = 1;             // the same seed gives the same image, bit for bit, on any thread count
@@ -141,7 +146,7 @@ struct TraceResult {
 // rejects, photons < 1, a distance that is not finite and positive or does not
 // clear the lens (a lens's wall must lie below its thickest point), a point
 // light that is not finite or not above the flat face, a negative or
-// non-finite emission margin, a source diameter outside [0, 30] degrees, or a
+// non-finite emission margin, a source diameter outside [0, kMaxSourceDeg], or a
 // bad wall grid.
 void validate(const Surface& surface, const TraceOptions& options);
 

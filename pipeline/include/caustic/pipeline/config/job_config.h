@@ -42,6 +42,11 @@ struct DesignJob {
     SurfaceNormals simulate_normals = SurfaceNormals::smooth;
     double mesh_grid_mm = 0.1;           // [mesh] grid_mm: the mesh's sample pitch
     std::string mesh_format = "stl";     // [mesh] format: stl, obj or ply
+    // [light] source_deg, or source_size_mm + source_distance_mm (a lamp, a
+    // projector): the light source's angular diameter (degrees), under which
+    // `caustic run` traces the designed and as-milled walls a second time. The
+    // design itself and the collimated pictures stay a point source's.
+    double source_deg = kSunSourceDeg;
     MillJob mill;                        // [mill], [dry_run]: used by `caustic run` only
 };
 
