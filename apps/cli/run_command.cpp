@@ -122,7 +122,7 @@ void runRun(const RunCommand& c, bool show_progress) {
     fs::remove_all(stage);
     fs::create_directories(stage);
 
-    pipeline::StepClock clock(9);
+    pipeline::StepClock clock(pipeline::kRunSteps + 1);  // and "finish"
     ProgressBar bar(show_progress);
     const pipeline::RunOutcome r = pipeline::runJob(job, stage, clock, bar.sink());
 

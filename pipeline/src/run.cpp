@@ -160,7 +160,20 @@ void asMilledStage(Run& r) {
     writePngGrey8(r.dir / "report" / "milled-caustic.png", wallDisplay(trace.irradiance, target, surface.reflective));
 }
 
-// ---- 7. The focus strip: the ideal lens's caustic at 0.8 ... 1.2 D.
+// ---- 7. Both walls again under the job's light source (the sun's, by default).
+void sourceStage(Run& r) {
+    RunOutcome& o = r.out;
+    const Surface& surface = o.design.assembly.surface;
+    const Image& target = o.design.target.image;
+    o.under_source = traceUnderSource(surface, o.milled, o.design.trace_options, o.job.design.source_deg, target,
+                                      r.progress.callback());
+    r.progress.done();
+    writePngGrey8(r.dir / "report" / "source-caustic.png", wallDisplay(o.under_source.designed, target, surface.reflective));
+    writePngGrey8(r.dir / "report" / "source-milled-caustic.png",
+                  wallDisplay(o.under_source.milled, target, surface.reflective));
+}
+
+// ---- 8. The focus strip: the ideal lens's caustic at 0.8 ... 1.2 D.
 void focusStage(Run& r) {
     RunOutcome& o = r.out;
     const Surface& surface = o.design.assembly.surface;
@@ -193,7 +206,7 @@ planner::Box3 tipBoxOnTable(const planner::Toolpath& path, const planner::Stock&
     return box;
 }
 
-// ---- 8. The report's pictures and plots, and the page.
+// ---- 9. The report's pictures and plots, and the page.
 void reportStage(Run& r, const StepClock& clock) {
     RunOutcome& o = r.out;
     writeRunPictures(r.dir, o);
@@ -211,6 +224,26 @@ void reportStage(Run& r, const StepClock& clock) {
 }
 
 }  // namespace
+
+SourceWalls traceUnderSource(const Surface& designed, const Surface& milled, const TraceOptions& collimated,
+                             double source_deg, const Image& target, const Progress& progress) {
+    TraceOptions t = collimated;
+    t.source_deg = source_deg;
+    SourceWalls w;
+    w.source_deg = source_deg;
+    w.designed = tracePhotons(designed, t, progress).irradiance;
+    w.milled = tracePhotons(milled, t, progress).irradiance;
+    w.designed_vs_target = compareToTarget(target, w.designed);
+    w.milled_vs_target = compareToTarget(target, w.milled);
+    return w;
+}
+
+std::string sourceLabel(double source_deg) {
+    std::string label = source_deg == kSunSourceDeg ? "in sunlight (" : "under the job's light, ";
+    label += general(source_deg);
+    label += source_deg == kSunSourceDeg ? "\u00b0)" : "\u00b0";
+    return label;
+}
 
 double standardStockThicknessMm(double t) {
     for (double s : kStockThicknessesMm)
@@ -255,6 +288,7 @@ RunOutcome runJob(const RunJob& job, const fs::path& dir, StepClock& clock, cons
     step("estimate", [&] { estimateStage(r); });
     step("dry-run", [&] { dryRunStage(r); });
     step("simulate as milled", [&] { asMilledStage(r); });
+    step("simulate under the source", [&] { sourceStage(r); });
     step("focus strip", [&] { focusStage(r); });
     step("report", [&] { reportStage(r, clock); });
     out.steps = clock.steps();  // run.json's, with the report's
@@ -276,6 +310,11 @@ nlohmann::json runJson(const RunOutcome& o) {
     rj["metrics"] = {{"caustic_vs_target", comparisonJson(o.design.metrics.caustic_vs_target)},
                      {"milled_vs_target", comparisonJson(o.milled_vs_target)},
                      {"milled_vs_ideal_ssim", o.milled_vs_ideal.ssim}};
+    const SourceWalls& u = o.under_source;
+    rj["metrics"]["under_source"] = {{"source_deg", u.source_deg},
+                                     {"label", sourceLabel(u.source_deg)},
+                                     {"caustic_vs_target", comparisonJson(u.designed_vs_target)},
+                                     {"milled_vs_target", comparisonJson(u.milled_vs_target)}};
     nlohmann::json fj = nlohmann::json::array();
     for (const FocusPoint& f : o.focus)
         fj.push_back({{"factor", f.factor}, {"distance_mm", f.distance_mm}, {"ssim", f.vs_target.ssim}, {"file", f.picture}});

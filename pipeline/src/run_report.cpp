@@ -67,7 +67,7 @@ HtmlSection surfaceSection(const RunOutcome& o) {
 
 HtmlSection causticSection(const RunOutcome& o) {
     const DesignMetrics& m = o.design.metrics;
-    HtmlSection s{"caustic", "The caustic: target, ideal surface, as milled", {}};
+    HtmlSection s{"caustic", "The caustic: target, ideal surface, as milled; collimated and under the job's light", {}};
     s.blocks.push_back(HtmlFigures{{
         {"report/target.png", "The target.", kWallPx},
         {"design/caustic.png",
@@ -79,6 +79,15 @@ HtmlSection causticSection(const RunOutcome& o) {
                      "target, {:.3f} against the ideal caustic.",
                      o.job.design.mill.dry_run_pixel_mm, o.milled_vs_target.ssim, o.milled_vs_ideal.ssim),
          kWallPx},
+    }});
+    const SourceWalls& u = o.under_source;
+    const std::string light = sourceLabel(u.source_deg);
+    s.blocks.push_back(HtmlFigures{{
+        {"report/source-caustic.png",
+         fmt::format("The designed surface {}: SSIM {:.3f} against the target.", light, u.designed_vs_target.ssim),
+         kWallPx},
+        {"report/source-milled-caustic.png",
+         fmt::format("As milled, {}: SSIM {:.3f} against the target.", light, u.milled_vs_target.ssim), kWallPx},
     }});
     return s;
 }
@@ -106,6 +115,12 @@ HtmlSection metricsSection(const RunOutcome& o) {
     row("caustic vs mixture: SSIM", fixed(m.caustic_vs_mixture.ssim, 3));
     row("as milled vs target: PSNR / SSIM", psnrText(o.milled_vs_target.psnr_db) + " / " + fixed(o.milled_vs_target.ssim, 3));
     row("as milled vs ideal caustic: SSIM", fixed(o.milled_vs_ideal.ssim, 3));
+    const SourceWalls& u = o.under_source;
+    const std::string light = sourceLabel(u.source_deg);
+    row("caustic " + light + " vs target: PSNR / SSIM",
+        psnrText(u.designed_vs_target.psnr_db) + " / " + fixed(u.designed_vs_target.ssim, 3));
+    row("as milled " + light + " vs target: PSNR / SSIM",
+        psnrText(u.milled_vs_target.psnr_db) + " / " + fixed(u.milled_vs_target.ssim, 3));
     row("light inside the target", fixed(100.0 * m.caustic_flux_inside_fraction, 2) + " %");
     row("total internal reflection", fixed(100.0 * m.total_internal_reflection_fraction, 3) + " %");
     row("relief depth", fixed(a.depth_range_mm, 3) + " mm");

@@ -65,7 +65,8 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
                           "milled-surface.json", "design/surface.pfm", "design/metrics.json", "design/anneal.json",
                           "design/mixture.json", "design/caustic.png", "plan/plan.json", "plan/fine.ctp",
                           "plan/draft.png", "report/em.svg", "report/anneal.svg", "report/heightmap-scale.svg",
-                          "report/relief.png", "report/heightmap.png", "report/milled-caustic.png"})
+                          "report/relief.png", "report/heightmap.png", "report/milled-caustic.png",
+                          "report/source-caustic.png", "report/source-milled-caustic.png"})
         EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
     for (const char* f : {"0.8", "0.9", "1.0", "1.1", "1.2"})
         EXPECT_TRUE(std::filesystem::exists(out / ("report/focus-" + std::string(f) + ".png"))) << f;
@@ -81,9 +82,10 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
         EXPECT_TRUE(std::filesystem::exists(out / s)) << s;
         ++pictures;
     }
-    EXPECT_GE(pictures, 18);
+    EXPECT_GE(pictures, 20);
     for (const char* needle : {"log-likelihood per iteration", "energy per sweep", "Figure 13", "link-rate check", "Checks",
-                               "inside the envelope", "deep enough to mill", "lens fits the stock"})
+                               "inside the envelope", "deep enough to mill", "lens fits the stock",
+                               "As milled, in sunlight (0.53\u00b0): SSIM"})
         EXPECT_NE(html.find(needle), std::string::npos) << needle;
 
     std::ifstream in(out / "run.json");
@@ -98,7 +100,9 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
     std::vector<std::string> steps;
     for (const auto& s : j["steps"]) steps.push_back(s["step"]);
     EXPECT_EQ(steps, (std::vector<std::string>{"design", "plan", "post", "estimate", "dry-run", "simulate as milled",
-                                               "focus strip", "report"}));
+                                               "simulate under the source", "focus strip", "report"}));
+    EXPECT_EQ(j["metrics"]["under_source"]["label"], "in sunlight (0.53\u00b0)");
+    EXPECT_GT(j["metrics"]["under_source"]["milled_vs_target"]["ssim"].get<double>(), 0.0);
     EXPECT_GT(j["estimate_s"]["rml"].get<double>(), 0.0);
     EXPECT_GT(j["estimate_s"]["dry_run_simulated"].get<double>(), 0.0);
     std::ifstream er(out / "estimate-rml.json");

@@ -8,6 +8,9 @@
 //   dry-run    milled.pfm (+ .json): the RML-1 program on the simulated mill
 //   as milled  milled-surface.pfm (+ .json): back in the optics frame, and its
 //              caustic report/milled-caustic.png
+//   source     report/source-caustic.png, source-milled-caustic.png: the designed
+//              and as-milled walls again under the job's light source ([light]
+//              source_deg: the sun's 0.53 deg by default)
 //   focus      report/focus-0.8.png ... focus-1.2.png: the ideal lens's caustic
 //              at 0.8 ... 1.2 x D (the paper's Figure 13)
 //   report     the page's pictures in report/ (and stock.toml for a thicker block);
@@ -26,6 +29,7 @@
 #include "caustic/core/io/mesh_export.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/core/simulation/metrics.h"
+#include "caustic/core/simulation/photon_tracer.h"
 #include "caustic/pipeline/config/job_config.h"
 #include "caustic/pipeline/design.h"
 #include "caustic/pipeline/dry_run.h"
@@ -70,6 +74,21 @@ struct FocusPoint {
     std::string picture;  // report/focus-F.png
 };
 
+// The designed and the as-milled walls under a light source `source_deg`
+// across: the collimated traces' photons (same options, same seed), each
+// turned over the source's disc.
+struct SourceWalls {
+    double source_deg = 0.0;
+    Image designed, milled;  // irradiance on the target's wall grid
+    ImageComparison designed_vs_target{}, milled_vs_target{};
+};
+
+SourceWalls traceUnderSource(const Surface& designed, const Surface& milled, const TraceOptions& collimated,
+                             double source_deg, const Image& target, const Progress& progress = {});
+
+// "in sunlight (0.53°)" for the sun, else "under the job's light, X°".
+std::string sourceLabel(double source_deg);
+
 struct RunOutcome {
     RunJob job;
     DesignOutcome design;
@@ -82,6 +101,7 @@ struct RunOutcome {
     Surface milled;                      // the dry run's face in the optics frame
     ImageComparison milled_vs_target{};  // its caustic against the target
     ImageComparison milled_vs_ideal{};   // and against the designed surface's caustic
+    SourceWalls under_source;            // the designed and as-milled walls under the job's light source
     std::vector<FocusPoint> focus;
     planner::Box3 tip_table_mm;          // where the tip goes (park and every move's end), table frame
     std::vector<std::string> warnings;
@@ -90,9 +110,12 @@ struct RunOutcome {
     std::string html;                    // index.html
 };
 
+// The steps runJob times on its clock.
+constexpr int kRunSteps = 9;
+
 // Runs the stages into `dir` (which must exist, empty; a staging directory),
 // timing each on `clock` (design, plan, post, estimate, dry-run, simulate as
-// milled, focus strip, report). Throws InputError for what the stages reject.
+// milled, simulate under the source, focus strip, report). Throws InputError for what the stages reject.
 RunOutcome runJob(const RunJob& job, const std::filesystem::path& dir, StepClock& clock,
                   const ProgressSink& progress = {});
 
