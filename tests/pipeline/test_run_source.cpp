@@ -43,7 +43,7 @@ TEST(RunSource, APointSourceGivesTheCollimatedWallsAndALargerOneBlursThem) {
     EXPECT_TRUE(std::filesystem::exists(dir / "report/source-caustic.png"));
     EXPECT_TRUE(std::filesystem::exists(dir / "report/source-milled-caustic.png"));
     EXPECT_NE(o.html.find("src=\"report/source-milled-caustic.png\""), std::string::npos);
-    EXPECT_NE(o.html.find("as milled under the job's light, 0\u00b0 vs target"), std::string::npos);
+    EXPECT_NE(o.html.find("light, 0\u00b0 vs target: PSNR / SSIM"), std::string::npos);  // the page escapes the '
     const nlohmann::json j = pipeline::runJson(o)["metrics"]["under_source"];
     EXPECT_EQ(j["source_deg"].get<double>(), 0.0);
     EXPECT_EQ(j["label"], "under the job's light, 0\u00b0");
