@@ -725,13 +725,6 @@ void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& ac
 
 }  // namespace
 
-double sourceAngularDiameterDeg(double size_mm, double distance_mm) {
-    if (!(size_mm >= 0.0) || !std::isfinite(size_mm) || !(distance_mm > 0.0) || !std::isfinite(distance_mm))
-        throw InputError("light source needs a size >= 0 and a distance > 0 in mm, got " + general(size_mm) + " and " +
-                         general(distance_mm));
-    return 2.0 * std::atan(0.5 * size_mm / distance_mm) * 180.0 / std::numbers::pi;
-}
-
 void sampleTracedFaceRow(const Surface& s, SurfaceNormals normals, double y_mm, double x0_mm, double pitch_mm, int n,
                          double* t_mm, double* gx, double* gy) {
     const Field f = fieldGeometry(s, normals);
