@@ -89,7 +89,7 @@ std::string changeInstruction(const Job& job, std::size_t k) {
     return s;
 }
 
-void writeJobFile(const std::filesystem::path& path, const Job& job) {
+std::string jobFileText(const Job& job) {
     nlohmann::json j;
     j["format"] = "caustic-job 1";
     j["language"] = planner::toString(job.language);
@@ -103,15 +103,24 @@ void writeJobFile(const std::filesystem::path& path, const Job& job) {
         if (k > 0) e["before"] = changeInstruction(job, k);
         j["programs"].push_back(e);
     }
-    writeFileAtomically(path, j.dump(2) + "\n");
+    return j.dump(2) + "\n";
 }
 
-Job readJobFile(const std::filesystem::path& path) {
-    const std::string what = path.string();
-    const nlohmann::json j = readJsonObjectFile(path, "a job sidecar");
+void writeJobFile(const std::filesystem::path& path, const Job& job) { writeFileAtomically(path, jobFileText(job)); }
+
+namespace {
+
+// A time from the sidecar: JSON reads 1e999 as infinity, which no job takes.
+double seconds(const nlohmann::json& v, const std::string& what) {
+    const double s = v.get<double>();
+    if (!std::isfinite(s) || s < 0.0) throw InputError(what + ": estimated_s must be a finite time >= 0");
+    return s;
+}
+
+Job jobFromJson(const nlohmann::json& j, const std::string& what) {
     Job job;
     try {
-        if (!j.contains("format") || j.at("format") != "caustic-job 1")
+        if (!j.is_object() || !j.contains("format") || j.at("format") != "caustic-job 1")
             throw InputError(what + ": not a caustic job sidecar (format \"caustic-job 1\")");
         job.language = planner::parseLanguage(j.at("language").get<std::string>(), what + " language");
         job.machine = j.at("machine").get<std::string>();
@@ -119,7 +128,7 @@ Job readJobFile(const std::filesystem::path& path) {
         if (t.size() != 3 || !std::isfinite(t[0]) || !std::isfinite(t[1]) || !std::isfinite(t[2]))
             throw InputError(what + ": touch_off_mm needs 3 finite numbers");
         job.touch_off_mm = {t[0], t[1], t[2]};
-        job.estimated_s = j.at("estimated_s").get<double>();
+        job.estimated_s = seconds(j.at("estimated_s"), what);
         for (const auto& p : j.at("programs")) {
             JobProgram q;
             q.file = p.at("file").get<std::string>();
@@ -128,7 +137,7 @@ Job readJobFile(const std::filesystem::path& path) {
             q.tool = p.at("tool").get<std::string>();
             q.passes = p.at("passes").get<std::vector<std::string>>();
             q.bytes = p.at("bytes").get<std::uint64_t>();
-            q.estimated_s = p.at("estimated_s").get<double>();
+            q.estimated_s = seconds(p.at("estimated_s"), what);
             job.programs.push_back(std::move(q));
         }
     } catch (const nlohmann::json::exception& e) {
@@ -136,6 +145,22 @@ Job readJobFile(const std::filesystem::path& path) {
     }
     if (job.programs.size() < 2) throw InputError(what + ": a job lists at least two programs");
     return job;
+}
+
+}  // namespace
+
+Job parseJobFile(std::string_view text, const std::string& name) {
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception& e) {
+        throw InputError(name + ": " + e.what());
+    }
+    return jobFromJson(j, name);
+}
+
+Job readJobFile(const std::filesystem::path& path) {
+    return jobFromJson(readJsonObjectFile(path, "a job sidecar"), path.string());
 }
 
 }  // namespace caustic::postproc

@@ -40,8 +40,11 @@ endfunction()
 caustic_fuzzer(rml1_parser fuzz_program_parsers)
 caustic_fuzzer(gcode_parser fuzz_program_parsers)
 
-# The job journal's parser (machine/journal.h), what `send --resume` reads.
-add_library(fuzz_journal_parser STATIC ${ROOT}/machine/src/journal.cpp)
+# What `send --resume` reads: the program and job journals' parsers (machine/journal.h)
+# and the job sidecar's (postproc/job_io.h), one target (each costs FUZZ_SECONDS in CI).
+add_library(fuzz_journal_parser STATIC ${ROOT}/machine/src/journal.cpp ${ROOT}/postproc/src/job_io.cpp
+  ${ROOT}/core/src/io/atomic_file.cpp ${ROOT}/core/src/io/json_file.cpp ${ROOT}/core/src/io/signal_cleanup.cpp
+  ${ROOT}/planner/src/machine.cpp)
 target_link_libraries(fuzz_journal_parser PUBLIC fuzz_core_basics)
 caustic_fuzzer(journal fuzz_journal_parser)
 

@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "caustic/planner/toolpath.h"
@@ -63,10 +64,13 @@ std::optional<JobFiles> jobOf(const std::filesystem::path& path);
 // What the operator must do before program k (k >= 1): swap the cutter, set Z at the touch-off point.
 std::string changeInstruction(const Job& job, std::size_t k);
 
-// Writes the job sidecar atomically.
+// The job sidecar's text; writeJobFile writes it atomically.
+std::string jobFileText(const Job& job);
 void writeJobFile(const std::filesystem::path& path, const Job& job);
-// Reads and checks it (at least two programs, file names without a directory,
-// the touch-off point); throws InputError naming the file.
+// Parses and checks it (at least two programs, file names without a directory,
+// the touch-off point, finite times); throws InputError naming `name`.
+Job parseJobFile(std::string_view text, const std::string& name);
+// The same for a file; throws InputError naming the file.
 Job readJobFile(const std::filesystem::path& path);
 
 }  // namespace caustic::postproc
