@@ -17,9 +17,9 @@
 
 #include "caustic/core/decomposition/ccvt.h"
 #include "caustic/core/decomposition/decompose.h"
-#include "caustic/core/io/image_io.h"
 #include "caustic/core/decomposition/sampling.h"
 #include "caustic/core/decomposition/sparse_em.h"
+#include "caustic/core/io/image_io.h"
 
 using namespace caustic;
 
@@ -75,8 +75,10 @@ int main(int argc, char** argv) {
     std::string image = "examples/camera.png";
     bool quick = false;
     for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--quick")) quick = true;
-        else image = argv[i];
+        if (!std::strcmp(argv[i], "--quick"))
+            quick = true;
+        else
+            image = argv[i];
     }
     const Target target = makeTarget(loadLuminance(image), 89.6);
     const DecomposeOptions defaults;
@@ -92,15 +94,19 @@ int main(int argc, char** argv) {
         const double total = now() - t;
         std::vector<double> per;
         for (std::size_t k = 0; k + 1 < d.em.size(); ++k) per.push_back(d.em[k].seconds);
-        std::printf("## Main job: n = %lld, m = %d, %d iterations\n\n", (long long)o.samples, o.gaussians, o.iterations);
+        std::printf("## Main job: n = %lld, m = %d, %d iterations\n\n", (long long)o.samples, o.gaussians,
+                    o.iterations);
         std::printf("| step | seconds |\n|---|---|\n");
         std::printf("| sampling | %.3f |\n| CCVT (%lld points, %d sweeps) + initial sigma | %.3f |\n",
-                    d.timings.sampling_s, (long long)d.ccvt_points, d.ccvt_iterations, d.timings.ccvt_s + d.timings.init_s);
+                    d.timings.sampling_s, (long long)d.ccvt_points, d.ccvt_iterations,
+                    d.timings.ccvt_s + d.timings.init_s);
         std::printf("| EM, %d iterations + final evaluation | %.3f |\n", o.iterations, d.timings.em_s);
-        std::printf("| EM iteration, median (first, last) | %.3f (%.3f, %.3f) |\n", median(per), per.front(), per.back());
+        std::printf("| EM iteration, median (first, last) | %.3f (%.3f, %.3f) |\n", median(per), per.front(),
+                    per.back());
         std::printf("| **total** | **%.3f** |\n\n", total);
-        std::printf("peak resident memory so far: %.0f MB; candidates / active kernels per sample at the end: %.1f / %.1f\n\n",
-                    peakRssMb(), d.em.back().mean_candidates, d.em.back().mean_active);
+        std::printf(
+            "peak resident memory so far: %.0f MB; candidates / active kernels per sample at the end: %.1f / %.1f\n\n",
+            peakRssMb(), d.em.back().mean_candidates, d.em.back().mean_active);
     }
 
     // 2. Dense baseline against sparse, same start.
@@ -135,7 +141,8 @@ int main(int argc, char** argv) {
         const int iterations = quick ? 3 : 8;
         std::printf("## Scaling: seconds per EM iteration (median of iterations 3..%d), after sampling + CCVT\n\n",
                     iterations);
-        std::printf("| n | m | s / iteration | ns / sample | candidates / sample | active / sample | CCVT s (sweeps) |\n");
+        std::printf(
+            "| n | m | s / iteration | ns / sample | candidates / sample | active / sample | CCVT s (sweeps) |\n");
         std::printf("|---|---|---|---|---|---|---|\n");
         for (std::int64_t n : ns)
             for (int m : ms) {
@@ -148,8 +155,8 @@ int main(int argc, char** argv) {
                     if (k >= 2) t.push_back(last.seconds);
                 }
                 const double md = median(t);
-                std::printf("| %lldM | %d | %.4f | %.1f | %.1f | %.1f | %.2f (%d) |\n", (long long)(n / 1'000'000), m, md,
-                            1e9 * md / n, last.mean_candidates, last.mean_active, s.ccvt_s, s.ccvt_sweeps);
+                std::printf("| %lldM | %d | %.4f | %.1f | %.1f | %.1f | %.2f (%d) |\n", (long long)(n / 1'000'000), m,
+                            md, 1e9 * md / n, last.mean_candidates, last.mean_active, s.ccvt_s, s.ccvt_sweeps);
                 std::fflush(stdout);
             }
         std::printf("\npeak resident memory: %.0f MB\n", peakRssMb());

@@ -23,9 +23,9 @@
 #include <string>
 
 #include "caustic/core/decomposition/decompose.h"
-#include "caustic/core/io/image_io.h"
 #include "caustic/core/decomposition/kernel_grid.h"
 #include "caustic/core/decomposition/sampling.h"
+#include "caustic/core/io/image_io.h"
 
 using namespace caustic;
 
@@ -34,7 +34,8 @@ namespace {
 using K = CGAL::Simple_cartesian<double>;
 using Point = K::Point_2;
 using Indexed = boost::tuple<Point, int>;
-using Traits = CGAL::Search_traits_adapter<Indexed, CGAL::Nth_of_tuple_property_map<0, Indexed>, CGAL::Search_traits_2<K>>;
+using Traits =
+    CGAL::Search_traits_adapter<Indexed, CGAL::Nth_of_tuple_property_map<0, Indexed>, CGAL::Search_traits_2<K>>;
 using Tree = CGAL::Kd_tree<Traits>;
 using Circle = CGAL::Fuzzy_sphere<Traits>;
 
@@ -70,7 +71,9 @@ int main(int argc, char** argv) {
     const Target target = makeTarget(loadLuminance(image), 89.6);
     const double cutoff = 4.0;
     const float c2 = static_cast<float>(cutoff * cutoff);
-    std::printf("| m | index | build s | search s / 4M samples | ns / sample | candidates / sample | within cut-off / sample |\n");
+    std::printf(
+        "| m | index | build s | search s / 4M samples | ns / sample | candidates / sample | within cut-off / sample "
+        "|\n");
     std::printf("|---|---|---|---|---|---|---|\n");
     for (int m : {1024, 4096}) {
         DecomposeOptions o;
@@ -129,11 +132,11 @@ int main(int argc, char** argv) {
         const double n = double(samples.size());
         std::printf("| %d | uniform grid (ours) | %.4f | %.3f | %.1f | %.1f | %.2f |\n", m, grid_build, grid_search,
                     1e9 * grid_search / n, grid_candidates / n, grid_active / n);
-        std::printf("| %d | CGAL kd-tree, radius %.2f mm | %.4f | %.3f | %.1f | %.1f | %.2f |\n", m, max_reach, tree_build,
-                    tree_search, 1e9 * tree_search / n, tree_candidates / n, tree_active / n);
+        std::printf("| %d | CGAL kd-tree, radius %.2f mm | %.4f | %.3f | %.1f | %.1f | %.2f |\n", m, max_reach,
+                    tree_build, tree_search, 1e9 * tree_search / n, tree_candidates / n, tree_active / n);
         if (grid_active != tree_active)
-            std::printf("\nMISMATCH: grid found %lld kernels within the cut-off, the tree %lld\n", (long long)grid_active,
-                        (long long)tree_active);
+            std::printf("\nMISMATCH: grid found %lld kernels within the cut-off, the tree %lld\n",
+                        (long long)grid_active, (long long)tree_active);
         std::fflush(stdout);
     }
     return 0;

@@ -59,10 +59,14 @@ int main(int argc, char** argv) {
     MeshOptions o;
     bool header = false;
     for (int k = 1; k < argc; ++k) {
-        if (!std::strcmp(argv[k], "--grid-mm") && k + 1 < argc) o.grid_mm = std::stod(argv[++k]);
-        else if (!std::strcmp(argv[k], "--format") && k + 1 < argc) o.format = parseMeshFormat(argv[++k]);
-        else if (!std::strcmp(argv[k], "--ascii")) o.binary = false;
-        else if (!std::strcmp(argv[k], "--header")) header = true;
+        if (!std::strcmp(argv[k], "--grid-mm") && k + 1 < argc)
+            o.grid_mm = std::stod(argv[++k]);
+        else if (!std::strcmp(argv[k], "--format") && k + 1 < argc)
+            o.format = parseMeshFormat(argv[++k]);
+        else if (!std::strcmp(argv[k], "--ascii"))
+            o.binary = false;
+        else if (!std::strcmp(argv[k], "--header"))
+            header = true;
         else {
             std::fprintf(stderr, "usage: bench_mesh [--grid-mm G] [--format stl|obj|ply] [--ascii] [--header]\n");
             return 2;
@@ -85,17 +89,19 @@ int main(int argc, char** argv) {
     const MeshReport& r = sm.report;
 
     if (header) {
-        std::printf("| grid mm | format | cells | triangles | vertices | mesh + deviation s | write s | total s | file MB | "
-                    "max deviation um | rms um | volume error | peak MB (surface alone) |\n");
+        std::printf(
+            "| grid mm | format | cells | triangles | vertices | mesh + deviation s | write s | total s | file MB | "
+            "max deviation um | rms um | volume error | peak MB (surface alone) |\n");
         std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     }
     double integral = 0.0;  // of the samples' interpolant's cell averages: the midpoint rule, for reference
     for (float t : s.thickness_mm) integral += t;
     integral *= s.pixel_mm * s.pixel_mm;
-    std::printf("| %.3g | %s%s | %d x %d | %lld | %lld | %.2f | %.2f | %.2f | %.1f | %.2f | %.2f | %.1e | %.0f (%.0f) |\n",
-                o.grid_mm, toString(format).c_str(), format == MeshFormat::Obj ? "" : (o.binary ? " binary" : " text"),
-                r.grid_nx, r.grid_ny, static_cast<long long>(r.triangles), static_cast<long long>(r.vertices), mesh_s,
-                write_s, mesh_s + write_s, file_mb, 1e3 * r.max_deviation_mm, 1e3 * r.rms_deviation_mm,
-                (r.volume_mm3 - integral) / integral, peakMb(), surface_mb);
+    std::printf(
+        "| %.3g | %s%s | %d x %d | %lld | %lld | %.2f | %.2f | %.2f | %.1f | %.2f | %.2f | %.1e | %.0f (%.0f) |\n",
+        o.grid_mm, toString(format).c_str(), format == MeshFormat::Obj ? "" : (o.binary ? " binary" : " text"),
+        r.grid_nx, r.grid_ny, static_cast<long long>(r.triangles), static_cast<long long>(r.vertices), mesh_s, write_s,
+        mesh_s + write_s, file_mb, 1e3 * r.max_deviation_mm, 1e3 * r.rms_deviation_mm,
+        (r.volume_mm3 - integral) / integral, peakMb(), surface_mb);
     return 0;
 }

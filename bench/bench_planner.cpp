@@ -40,7 +40,9 @@ Surface paperLikeLens(int n, double pixel) {
     const int cells = static_cast<int>(std::ceil(n * pixel / cell));
     std::mt19937 rng(2011);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    struct Facet { double h, ax, ay, c; };
+    struct Facet {
+        double h, ax, ay, c;
+    };
     std::vector<Facet> f(static_cast<std::size_t>(cells) * cells);
     for (Facet& x : f) x = {0.6 * u(rng), 0.3 * u(rng), 0.3 * u(rng), 0.05 * u(rng)};
     const double W = n * pixel;
@@ -48,7 +50,8 @@ Surface paperLikeLens(int n, double pixel) {
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
             const double x = (i + 0.5) * pixel, y = (j + 0.5) * pixel;
-            const int ci = std::min(cells - 1, static_cast<int>(x / cell)), cj = std::min(cells - 1, static_cast<int>(y / cell));
+            const int ci = std::min(cells - 1, static_cast<int>(x / cell)),
+                      cj = std::min(cells - 1, static_cast<int>(y / cell));
             const Facet& p = f[static_cast<std::size_t>(cj) * cells + ci];
             const double lu = x - (ci + 0.5) * cell, lv = y - (cj + 0.5) * cell;
             const double global = 2.0 * std::sin(M_PI * x / W) * std::sin(M_PI * y / W);
@@ -65,10 +68,14 @@ int main(int argc, char** argv) {
     bool quick = false, draft = true;
     int tile = 48, threads = omp_get_max_threads();
     for (int k = 1; k < argc; ++k) {
-        if (!std::strcmp(argv[k], "--quick")) quick = true;
-        else if (!std::strcmp(argv[k], "--no-draft")) draft = false;
-        else if (!std::strcmp(argv[k], "--tile") && k + 1 < argc) tile = std::atoi(argv[++k]);
-        else if (!std::strcmp(argv[k], "--threads") && k + 1 < argc) threads = std::atoi(argv[++k]);
+        if (!std::strcmp(argv[k], "--quick"))
+            quick = true;
+        else if (!std::strcmp(argv[k], "--no-draft"))
+            draft = false;
+        else if (!std::strcmp(argv[k], "--tile") && k + 1 < argc)
+            tile = std::atoi(argv[++k]);
+        else if (!std::strcmp(argv[k], "--threads") && k + 1 < argc)
+            threads = std::atoi(argv[++k]);
         else {
             std::fprintf(stderr, "usage: bench_planner [--quick] [--tile N] [--threads T] [--no-draft]\n");
             return 2;
@@ -115,21 +122,25 @@ int main(int argc, char** argv) {
     const double t_brute = now() - t0;
     std::size_t mismatches = 0;
     for (int j = 0; j < tile; ++j)
-        for (int i = 0; i < tile; ++i) mismatches += brute[static_cast<std::size_t>(j) * tile + i] != comp.at(ti0 + i, tj0 + j);
+        for (int i = 0; i < tile; ++i)
+            mismatches += brute[static_cast<std::size_t>(j) * tile + i] != comp.at(ti0 + i, tj0 + j);
     const double per_fast = t_comp / (double(n) * n), per_brute = t_brute / (double(tile) * tile);
 
     std::printf("## Planner: `bench_planner%s`\n\n", quick ? " --quick" : "");
-    std::printf("Synthetic %d x %d lens at %.2f mm (%.1f mm square), %zu footprint offsets (shank radius %d px), %d threads.\n\n",
-                n, n, pixel, n * pixel, fp.dx.size(), fp.radius_px, threads);
+    std::printf(
+        "Synthetic %d x %d lens at %.2f mm (%.1f mm square), %zu footprint offsets (shank radius %d px), %d "
+        "threads.\n\n",
+        n, n, pixel, n * pixel, fp.dx.size(), fp.radius_px, threads);
     std::printf("| step | seconds |\n|---|---|\n");
     std::printf("| footprint | %.3f |\n", t_footprint);
-    std::printf("| exact compensation, whole surface (%.1f offsets evaluated per sample) | %.2f |\n", evaluated, t_comp);
+    std::printf("| exact compensation, whole surface (%.1f offsets evaluated per sample) | %.2f |\n", evaluated,
+                t_comp);
     std::printf("| fine raster + one-sided simplification (%zu moves) | %.2f |\n", fine.moves.size(), t_fine);
     std::printf("| **fine pass planned** | **%.2f** |\n", t_comp + t_fine);
-    std::printf("| brute force on a %d x %d tile (%zu mismatches against the fast values) | %.2f |\n", tile, tile, mismatches,
-                t_brute);
-    std::printf("\nPer sample: fast %.3g us, brute force %.3g us: **%.0fx** faster.\n\n", 1e6 * per_fast, 1e6 * per_brute,
-                per_brute / per_fast);
+    std::printf("| brute force on a %d x %d tile (%zu mismatches against the fast values) | %.2f |\n", tile, tile,
+                mismatches, t_brute);
+    std::printf("\nPer sample: fast %.3g us, brute force %.3g us: **%.0fx** faster.\n\n", 1e6 * per_fast,
+                1e6 * per_brute, per_brute / per_fast);
 
     Toolpath path;
     path.machine = machine.name;
@@ -145,11 +156,15 @@ int main(int argc, char** argv) {
     t0 = now();
     const TimeEstimate e = estimateTime(path, machine);
     const double t_est = now() - t0;
-    std::printf("Draft planned in %.2f s, estimate in %.2f s. Feeds: %.1f mm/s cutting, %.1f mm/s plunging (configs/tools/c2-171-010k.toml), "
-                "acceleration %.0f mm/s^2, junction deviation %.3f mm (unverified).\n\n",
-                t_draft, t_est, tool.fine.feed_mm_s, tool.fine.plunge_feed_mm_s, machine.acceleration_mm_s2,
-                machine.junction_deviation_mm);
-    std::printf("| pass | layers | moves | cut (m) | estimate (h) | link needed, mean / peak (B/s) | link-limited at 9600 baud (h) | paper (h) |\n");
+    std::printf(
+        "Draft planned in %.2f s, estimate in %.2f s. Feeds: %.1f mm/s cutting, %.1f mm/s plunging "
+        "(configs/tools/c2-171-010k.toml), "
+        "acceleration %.0f mm/s^2, junction deviation %.3f mm (unverified).\n\n",
+        t_draft, t_est, tool.fine.feed_mm_s, tool.fine.plunge_feed_mm_s, machine.acceleration_mm_s2,
+        machine.junction_deviation_mm);
+    std::printf(
+        "| pass | layers | moves | cut (m) | estimate (h) | link needed, mean / peak (B/s) | link-limited at 9600 baud "
+        "(h) | paper (h) |\n");
     std::printf("|---|---|---|---|---|---|---|---|\n");
     for (std::size_t k = 0; k < path.passes.size(); ++k) {
         const PassEstimate& p = e.passes[k];

@@ -90,8 +90,9 @@ int main(int argc, char** argv) {
     const bool every_point = argc > 1 && std::strcmp(argv[1], "--every-point") == 0;
     postproc::PostOptions o;
     o.envelope_mm = postproc::envelopeInWorkFrame(o.machine, planner::Stock{});
-    std::printf("| toolpath | language | moves in | post (s) | bytes | commands | merged | parse (s) | estimate (s) | "
-                "fine pass time (h) | link needed, mean / peak (B/s) | at 9600 baud (h) |\n");
+    std::printf(
+        "| toolpath | language | moves in | post (s) | bytes | commands | merged | parse (s) | estimate (s) | "
+        "fine pass time (h) | link needed, mean / peak (B/s) | at 9600 baud (h) |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (bool simplify : {true, false}) {
         if (!simplify && !every_point) break;
@@ -103,7 +104,8 @@ int main(int argc, char** argv) {
                      t.passes[0].moves.size(), points, gen_s);
         for (postproc::Language lang : {postproc::Language::Rml1, postproc::Language::Gcode}) {
             const auto t0 = std::chrono::steady_clock::now();
-            postproc::Program prog = lang == postproc::Language::Rml1 ? postproc::writeRml1(t, o) : postproc::writeGcode(t, o);
+            postproc::Program prog =
+                lang == postproc::Language::Rml1 ? postproc::writeRml1(t, o) : postproc::writeGcode(t, o);
             const double post_s = seconds(t0);
             const auto t1 = std::chrono::steady_clock::now();
             postproc::ParsedProgram parsed = postproc::parseProgram(lang, prog.text);
@@ -118,10 +120,10 @@ int main(int argc, char** argv) {
             const double est_s = seconds(t2);
             const postproc::ProgramPassEstimate& f = e.passes[0];
             std::printf("| %s | %s | %zu | %.2f | %zu | %zu | %zu | %.2f | %.2f | %.1f | %.0f / %.0f | %.1f |\n",
-                        simplify ? "simplified 0.005 mm" : "every point", lang == postproc::Language::Rml1 ? "RML-1" : "G-code",
-                        t.passes[0].moves.size(), post_s, prog.text.size(), prog.commands.size(),
-                        prog.quantisation.merged_points, parse_s, est_s, f.time_s / 3600.0, f.link_bytes_s,
-                        f.peak_link_bytes_s, f.link_limited_time_s / 3600.0);
+                        simplify ? "simplified 0.005 mm" : "every point",
+                        lang == postproc::Language::Rml1 ? "RML-1" : "G-code", t.passes[0].moves.size(), post_s,
+                        prog.text.size(), prog.commands.size(), prog.quantisation.merged_points, parse_s, est_s,
+                        f.time_s / 3600.0, f.link_bytes_s, f.peak_link_bytes_s, f.link_limited_time_s / 3600.0);
             std::fflush(stdout);
         }
     }

@@ -59,8 +59,8 @@ std::string gcodeProgram(double mb) {
     long k = 0;
     while (s.size() < mb * 1e6) {
         char b[64];
-        std::snprintf(b, sizeof b, "G1 X%.2f Y%.2f Z%.2f\n", 10.0 + 0.01 * (k % 4000), 10.0 + 0.01 * ((k / 4000) % 4000),
-                      -0.5 - 0.01 * (k % 7));
+        std::snprintf(b, sizeof b, "G1 X%.2f Y%.2f Z%.2f\n", 10.0 + 0.01 * (k % 4000),
+                      10.0 + 0.01 * ((k / 4000) % 4000), -0.5 - 0.01 * (k % 7));
         s += b;
         ++k;
     }
@@ -108,7 +108,9 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "bad program: %s\n", p.errors.front().describe().c_str());
         return 1;
     }
-    std::printf("| what | bytes | commands | wall (s) | rate (B/s) | x 115200 baud | streamer CPU (s) |\n|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "| what | bytes | commands | wall (s) | rate (B/s) | x 115200 baud | streamer CPU (s) "
+        "|\n|---|---|---|---|---|---|---|\n");
     {
         RolandDeviceOptions o;
         o.buffer_bytes = 1 << 20;
@@ -137,8 +139,8 @@ int main(int argc, char** argv) {
         const double cpu = threadCpuS() - c0;
         std::fprintf(stderr, "setup (time model of %zu commands): %.2f s\n", p.program.commands.size(),
                      std::chrono::duration<double>(t0 - setup0).count());
-        std::printf("| stream through a pty, XON/XOFF | %zu | %zu | %.2f | %.0f | %.1f | %.2f |\n", r.bytes_sent, r.done, wall,
-                    r.bytes_sent / wall, r.bytes_sent / wall / 11520.0, cpu);
+        std::printf("| stream through a pty, XON/XOFF | %zu | %zu | %.2f | %.0f | %.1f | %.2f |\n", r.bytes_sent,
+                    r.done, wall, r.bytes_sent / wall, r.bytes_sent / wall / 11520.0, cpu);
         if (served.device.overflowBytes() != 0) std::printf("OVERFLOW %zu bytes\n", served.device.overflowBytes());
     }
     {
@@ -167,8 +169,8 @@ int main(int argc, char** argv) {
         }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const double cpu = threadCpuS() - c0;
-        std::printf("| wait for a stalled device (5 s reply timeout) | | | %.2f | | | %.3f (%.2f %% of one core) |\n", wall, cpu,
-                    100.0 * cpu / wall);
+        std::printf("| wait for a stalled device (5 s reply timeout) | | | %.2f | | | %.3f (%.2f %% of one core) |\n",
+                    wall, cpu, 100.0 * cpu / wall);
         std::fprintf(stderr, "stall: %s\n", msg.c_str());
     }
     // grbl.
@@ -199,7 +201,8 @@ int main(int argc, char** argv) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const double cpu = threadCpuS() - c0;
         std::printf("| grbl %s through a pty (128-byte buffer) | %zu | %zu | %.2f | %.0f | %.1f | %.2f |\n",
-                    toString(mode).c_str(), r.bytes_sent, r.done, wall, r.bytes_sent / wall, r.bytes_sent / wall / 11520.0, cpu);
+                    toString(mode).c_str(), r.bytes_sent, r.done, wall, r.bytes_sent / wall,
+                    r.bytes_sent / wall / 11520.0, cpu);
         std::fprintf(stderr, "grbl %s: peak buffer %zu bytes, overflow %zu\n", toString(mode).c_str(),
                      served.device.peakBufferBytes(), served.device.overflowBytes());
         if (served.device.overflowBytes() != 0) std::printf("OVERFLOW %zu bytes\n", served.device.overflowBytes());
@@ -231,8 +234,9 @@ int main(int argc, char** argv) {
         }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const double cpu = threadCpuS() - c0;
-        std::printf("| grbl: wait for a stalled device (5 s reply timeout) | | | %.2f | | | %.3f (%.2f %% of one core) |\n", wall,
-                    cpu, 100.0 * cpu / wall);
+        std::printf(
+            "| grbl: wait for a stalled device (5 s reply timeout) | | | %.2f | | | %.3f (%.2f %% of one core) |\n",
+            wall, cpu, 100.0 * cpu / wall);
         std::fprintf(stderr, "grbl stall: %s\n", msg.c_str());
     }
     return 0;

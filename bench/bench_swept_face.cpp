@@ -46,17 +46,19 @@ int main(int argc, char** argv) {
     const auto t1 = std::chrono::steady_clock::now();
     const planner::NodeGrid grid = planner::latticeFaceGrid(pl, pixel);
     Surface face = planner::opticsFaceShell(grid, pl, design);
-    const planner::SweptFaceStats st =
-        machine::milledFace(program.moves, planner::Tool{}, grid, o,
-                            [&](int i0, int j0, int w, int h, const double* z) { planner::setFaceTile(face, pl, i0, j0, w, h, z); });
+    const planner::SweptFaceStats st = machine::milledFace(
+        program.moves, planner::Tool{}, grid, o,
+        [&](int i0, int j0, int w, int h, const double* z) { planner::setFaceTile(face, pl, i0, j0, w, h, z); });
     const auto t2 = std::chrono::steady_clock::now();
     writeSurface(dir / "milled-face.pfm", face);
     rusage u{};
     ::getrusage(RUSAGE_SELF, &u);
-    const double parse_s = std::chrono::duration<double>(t1 - t0).count(), face_s = std::chrono::duration<double>(t2 - t1).count();
-    std::printf("| %d x %d nodes at %.4f mm | %ld tiles of %d | %zu moves (%zu below the top) | %.3g evaluations | "
-                "parse %.1f s | face %.1f s | peak %.0f MB |\n",
-                grid.nx, grid.ny, pixel, st.tiles, st.tile_px, program.moves.size(), st.segments, st.evaluations, parse_s,
-                face_s, u.ru_maxrss / 1024.0);
+    const double parse_s = std::chrono::duration<double>(t1 - t0).count(),
+                 face_s = std::chrono::duration<double>(t2 - t1).count();
+    std::printf(
+        "| %d x %d nodes at %.4f mm | %ld tiles of %d | %zu moves (%zu below the top) | %.3g evaluations | "
+        "parse %.1f s | face %.1f s | peak %.0f MB |\n",
+        grid.nx, grid.ny, pixel, st.tiles, st.tile_px, program.moves.size(), st.segments, st.evaluations, parse_s,
+        face_s, u.ru_maxrss / 1024.0);
     return 0;
 }

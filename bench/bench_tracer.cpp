@@ -87,14 +87,17 @@ int main(int argc, char** argv) {
     double steepest = 0.0;
     for (int j = 0; j + 1 < n; j += 7)
         for (int i = 0; i + 1 < n; ++i)
-            steepest = std::max(steepest, std::hypot(bump.at(i + 1, j) - bump.at(i, j), bump.at(i, j + 1) - bump.at(i, j)) / pixel);
+            steepest = std::max(
+                steepest, std::hypot(bump.at(i + 1, j) - bump.at(i, j), bump.at(i, j + 1) - bump.at(i, j)) / pixel);
     const std::int64_t big = quick ? 20'000'000 : 100'000'000, small = quick ? 4'000'000 : 20'000'000;
 
-    std::printf("surface %d x %d at %.2f mm (%.1f mm square), bumpy one's steepest slope %.3f; wall %d x %d at 0.1 mm, "
-                "250 mm away; %d threads; median of %d runs\n\n",
-                n, n, pixel, n * pixel, steepest, 896, 896, omp_get_max_threads(), runs);
-    std::printf("| light | surface | normals | Fresnel | photons | s (median) | Mphotons/s (median) | min / max Mphotons/s | "
-                "on / off / TIR / lost %% |\n|---|---|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "surface %d x %d at %.2f mm (%.1f mm square), bumpy one's steepest slope %.3f; wall %d x %d at 0.1 mm, "
+        "250 mm away; %d threads; median of %d runs\n\n",
+        n, n, pixel, n * pixel, steepest, 896, 896, omp_get_max_threads(), runs);
+    std::printf(
+        "| light | surface | normals | Fresnel | photons | s (median) | Mphotons/s (median) | min / max Mphotons/s | "
+        "on / off / TIR / lost %% |\n|---|---|---|---|---|---|---|---|---|\n");
     const char* point = "point, 1 m above the centre";
     const std::vector<Row> rows = {
         {"collimated", &bump, false, false, big}, {"collimated", &slab, false, false, big},
@@ -121,12 +124,14 @@ int main(int argc, char** argv) {
             }
             const PhotonAccounting& a = last.accounting;
             const double t = 100.0 / a.traced;
-            std::printf("| %s | %s | %s | %s | %lld | %.3f | **%.1f** | %.1f / %.1f | %.2f / %.2f / %.3f / %.3f |\n",
-                        r.name, r.surface == &slab ? "slab" : r.surface == &mirror ? "bumpy mirror" : "bumpy lens",
-                        toString(mode), r.fresnel ? "yes" : "no", (long long)a.traced, median(secs), median(rate) / 1e6,
-                        *std::min_element(rate.begin(), rate.end()) / 1e6,
-                        *std::max_element(rate.begin(), rate.end()) / 1e6, a.on_image * t, a.off_image * t,
-                        a.total_internal_reflection * t, a.lost * t);
+            std::printf(
+                "| %s | %s | %s | %s | %lld | %.3f | **%.1f** | %.1f / %.1f | %.2f / %.2f / %.3f / %.3f |\n", r.name,
+                r.surface == &slab     ? "slab"
+                : r.surface == &mirror ? "bumpy mirror"
+                                       : "bumpy lens",
+                toString(mode), r.fresnel ? "yes" : "no", (long long)a.traced, median(secs), median(rate) / 1e6,
+                *std::min_element(rate.begin(), rate.end()) / 1e6, *std::max_element(rate.begin(), rate.end()) / 1e6,
+                a.on_image * t, a.off_image * t, a.total_internal_reflection * t, a.lost * t);
             std::fflush(stdout);
         }
     }

@@ -10,8 +10,8 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -138,8 +138,7 @@ inline RunResult runCaustic(const std::string& args, const std::filesystem::path
 inline Image mirroredImage(const Image& a, bool columns) {
     Image out = a;
     for (int r = 0; r < a.height; ++r)
-        for (int c = 0; c < a.width; ++c)
-            out.at(c, r) = columns ? a.at(a.width - 1 - c, r) : a.at(c, a.height - 1 - r);
+        for (int c = 0; c < a.width; ++c) out.at(c, r) = columns ? a.at(a.width - 1 - c, r) : a.at(c, a.height - 1 - r);
     return out;
 }
 

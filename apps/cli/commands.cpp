@@ -11,18 +11,18 @@
 
 #include "caustic/core/io/signal_cleanup.h"
 #include "caustic/core/util/error.h"
+#include "caustic/machine/streamer.h"
 #include "cli/coupon_command.h"
 #include "cli/decompose_command.h"
 #include "cli/design_command.h"
+#include "cli/estimate_command.h"
 #include "cli/mesh_command.h"
 #include "cli/patch_command.h"
-#include "cli/estimate_command.h"
-#include "cli/ports_command.h"
 #include "cli/plan_command.h"
-#include "cli/send_command.h"
-#include "caustic/machine/streamer.h"
+#include "cli/ports_command.h"
 #include "cli/post_command.h"
 #include "cli/run_command.h"
+#include "cli/send_command.h"
 #include "cli/simulate_command.h"
 
 namespace caustic::cli {

@@ -2,13 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
-#include "caustic/core/io/user_files.h"
-#include "caustic/core/util/error.h"
+#include "caustic/core/decomposition/mixture_render.h"
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/io/image_io.h"
-#include "caustic/core/simulation/metrics.h"
 #include "caustic/core/io/mixture_io.h"
-#include "caustic/core/decomposition/mixture_render.h"
+#include "caustic/core/io/user_files.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/util/error.h"
 #include "caustic/pipeline/config/job_config.h"
 #include "cli/progress_bar.h"
 
@@ -56,7 +56,8 @@ void runDecompose(const DecomposeCommand& c, bool show_progress) {
     if (c.job) inputs.push_back(*c.job);
     checkOutputs({c.output, siblingPath(c.output, "-render.png"), siblingPath(c.output, "-ellipses.png")}, inputs);
 
-    const Target target = makeTarget(wallFromViewer(loadLuminance(c.image, targetImageOptions()), reflective), options.width_mm);
+    const Target target =
+        makeTarget(wallFromViewer(loadLuminance(c.image, targetImageOptions()), reflective), options.width_mm);
     spdlog::info("{}: {} x {} pixels, {:.2f} x {:.2f} mm on the wall", c.image.string(), target.image.width,
                  target.image.height, target.width_mm, target.height_mm);
 
@@ -78,8 +79,10 @@ void runDecompose(const DecomposeCommand& c, bool show_progress) {
     Image scaled = render;
     const double scale = inside > 0.0 ? sum(target.image) / inside : 0.0;
     for (float& v : scaled.pixels) v = static_cast<float>(v * scale);
-    const std::string render_png = encodePngGrey8(viewerFromWall(encodeForDisplay(scaled, maxValue(target.image)), reflective));
-    const std::string ellipses_png = encodePngRgb8(viewerFromWall(drawKernelEllipses(d.mixture, target, 2), reflective));
+    const std::string render_png =
+        encodePngGrey8(viewerFromWall(encodeForDisplay(scaled, maxValue(target.image)), reflective));
+    const std::string ellipses_png =
+        encodePngRgb8(viewerFromWall(drawKernelEllipses(d.mixture, target, 2), reflective));
 
     writeJson(c.output, json);
     writeFileAtomically(siblingPath(c.output, "-render.png"), render_png);

@@ -17,7 +17,7 @@ struct DesignCommand {
     std::filesystem::path image;
     std::filesystem::path output_dir;
     std::optional<std::filesystem::path> job;
-    std::optional<std::string> mode;  // overrides lens.mode: patches or global
+    std::optional<std::string> mode;               // overrides lens.mode: patches or global
     std::optional<std::filesystem::path> mixture;  // reuse a decomposition (mixture.json) instead of decomposing
 };
 

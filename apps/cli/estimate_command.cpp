@@ -10,12 +10,12 @@
 #include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
+#include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/mill.h"
 #include "caustic/postproc/job_io.h"
 #include "caustic/postproc/program_estimate.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
-#include "caustic/pipeline/config/machine_config.h"
-#include "caustic/pipeline/mill.h"
 
 namespace caustic::cli {
 postproc::Language programLanguage(const std::filesystem::path& file, const std::optional<std::string>& format) {
@@ -25,7 +25,9 @@ postproc::Language programLanguage(const std::filesystem::path& file, const std:
 
 void addEstimateCommand(CLI::App& app, EstimateCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("estimate", "Time, distance and link rate of a program, per pass");
-    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code), with its sidecar PROGRAM.json if any; or a job (job.job.json or job.1.rml)")
+    sub->add_option("PROGRAM", c.program,
+                    "Program (.rml RML-1, .nc G-code), with its sidecar PROGRAM.json if any; or a job (job.job.json or "
+                    "job.1.rml)")
         ->required();
     sub->add_option("--machine", c.machine, "Machine file (default: the EGX-600, configs/machines/egx-600.toml)");
     sub->add_option("--format", c.format, "Program language: rml or gcode (default: from the extension)");
@@ -36,21 +38,24 @@ void addEstimateCommand(CLI::App& app, EstimateCommand& c, bool& selected) {
 namespace {
 
 // One program's table on stdout (and its warnings); returns its figures as JSON.
-nlohmann::json estimateOne(const std::filesystem::path& program, postproc::Language lang, const planner::Machine& machine) {
+nlohmann::json estimateOne(const std::filesystem::path& program, postproc::Language lang,
+                           const planner::Machine& machine) {
     postproc::ReadOptions ro;
     ro.machine = machine;
     postproc::ParsedProgram parsed = postproc::readProgramFile(program, lang, ro);
     const bool sidecar = postproc::readProgramMetadata(program, parsed.program);
-    if (!sidecar) spdlog::info("{}: no sidecar ({}): the whole program is one pass", program.string(),
-                               postproc::metadataPath(program).filename().string());
+    if (!sidecar)
+        spdlog::info("{}: no sidecar ({}): the whole program is one pass", program.string(),
+                     postproc::metadataPath(program).filename().string());
     const postproc::ProgramEstimate e = postproc::estimateProgram(parsed, machine);
 
     const double cap = e.link_capacity_bytes_s;
     std::printf("%s: %s, %zu bytes, %zu commands%s\n", program.string().c_str(),
                 lang == postproc::Language::Rml1 ? "RML-1" : "G-code", parsed.program.text.size(),
                 parsed.program.commands.size(),
-                parsed.program.machine.empty() ? ""
-                                               : (" (" + parsed.program.machine + ", " + parsed.program.tool + ")").c_str());
+                parsed.program.machine.empty()
+                    ? ""
+                    : (" (" + parsed.program.machine + ", " + parsed.program.tool + ")").c_str());
     std::printf("%-18s %10s %12s %12s %12s %12s %12s %14s\n", "pass", "time", "distance_m", "cut_m", "bytes",
                 "link_B/s", "peak_B/s", "with_link");
     for (const auto& p : e.passes)
@@ -62,9 +67,10 @@ nlohmann::json estimateOne(const std::filesystem::path& program, postproc::Langu
     std::printf("link: %d baud, %d bits a byte: %.0f B/s\n", machine.baud_rate, machine.frame_bits, cap);
     for (const auto& p : e.passes)
         if (!p.link_keeps_up)
-            spdlog::warn("pass '{}': needs {:.0f} B/s on average and {:.0f} B/s at its peak at its feed, but the link "
-                         "carries {:.0f} B/s: the mill waits for the cable ({} instead of {})",
-                         p.name, p.link_bytes_s, p.peak_link_bytes_s, cap, hms(p.link_limited_time_s), hms(p.time_s));
+            spdlog::warn(
+                "pass '{}': needs {:.0f} B/s on average and {:.0f} B/s at its peak at its feed, but the link "
+                "carries {:.0f} B/s: the mill waits for the cable ({} instead of {})",
+                p.name, p.link_bytes_s, p.peak_link_bytes_s, cap, hms(p.link_limited_time_s), hms(p.time_s));
     return pipeline::estimateJson(program, lang, parsed, e);
 }
 
@@ -90,7 +96,8 @@ void runEstimate(const EstimateCommand& c) {
     // A job: each program in order, the tool changes between them (the operator's, not timed), the sum.
     const postproc::Language lang = job->job.language;
     if (c.format && programLanguage(c.program, c.format) != lang)
-        throw InputError("--format " + *c.format + " but the job " + job->path.string() + " is " + std::string(planner::toString(lang)));
+        throw InputError("--format " + *c.format + " but the job " + job->path.string() + " is " +
+                         std::string(planner::toString(lang)));
     nlohmann::json out;
     out["job"] = job->path.string();
     out["language"] = planner::toString(lang);

@@ -5,10 +5,10 @@
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/io/atomic_file.h"
-#include "caustic/core/io/user_files.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/mesh_export.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/lens/surface.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic::cli {
 void addMeshCommand(CLI::App& app, MeshCommand& c, bool& selected) {

@@ -11,11 +11,11 @@
 namespace caustic::cli {
 
 struct MeshCommand {
-    std::filesystem::path surface;  // SURFACE.pfm with its JSON sidecar
-    std::filesystem::path output;   // lens.stl | lens.obj | lens.ply
-    double grid_mm = 0.1;           // the milled face's vertex spacing (mm)
-    std::optional<std::string> format;  // stl | obj | ply; default: from the output's name
-    bool ascii = false;             // text STL or PLY instead of binary
+    std::filesystem::path surface;                // SURFACE.pfm with its JSON sidecar
+    std::filesystem::path output;                 // lens.stl | lens.obj | lens.ply
+    double grid_mm = 0.1;                         // the milled face's vertex spacing (mm)
+    std::optional<std::string> format;            // stl | obj | ply; default: from the output's name
+    bool ascii = false;                           // text STL or PLY instead of binary
     std::optional<std::filesystem::path> report;  // JSON: grid, triangles, measured deviation, volume
 };
 

@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include "caustic/core/io/user_files.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/lens/micropatch.h"
+#include "caustic/core/util/error.h"
 #include "caustic/pipeline/config/material_config.h"
 #include "cli/parse.h"
 
@@ -15,9 +15,11 @@ namespace caustic::cli {
 
 void addPatchCommand(CLI::App& app, PatchCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("patch", "Design one micropatch that throws a Gaussian kernel");
-    sub->add_option("--mean-mm", c.mean_mm, "Kernel mean X,Y on the wall, relative to the patch centre (mm)")->required();
+    sub->add_option("--mean-mm", c.mean_mm, "Kernel mean X,Y on the wall, relative to the patch centre (mm)")
+        ->required();
     sub->add_option("--cov-mm2", c.cov_mm2, "Kernel covariance A,B,C = [[A, B], [B, C]] (mm^2)")->required();
-    sub->add_option("-o,--output", c.output, "Surface to write (.pfm, with .json sidecar and .png preview)")->required();
+    sub->add_option("-o,--output", c.output, "Surface to write (.pfm, with .json sidecar and .png preview)")
+        ->required();
     sub->add_option("--size-mm", c.size_mm, "Patch side (mm)")->capture_default_str();
     sub->add_option("--distance-mm", c.distance_mm, "Throw: lens to wall (mm)")->capture_default_str();
     sub->add_option("--facets", c.facets, "Facets along a side")->capture_default_str();
@@ -57,8 +59,9 @@ void runPatch(const PatchCommand& c) {
     // Trace the result once, for the operator: what the patch throws.
     const TraceResult traced = traceMicropatch(patch, o, 1'000'000);
     writeSurface(c.output, patch.surface);
-    spdlog::info("{} x {} facets of {:.4f} mm, height range {:.4f} mm, integration residual {:.2e} (RMS slope), {:.1f} ms",
-                 o.facets, o.facets, o.size_mm / o.facets, patch.height_range_mm, patch.residual_rms, 1e3 * seconds);
+    spdlog::info(
+        "{} x {} facets of {:.4f} mm, height range {:.4f} mm, integration residual {:.2e} (RMS slope), {:.1f} ms",
+        o.facets, o.facets, o.size_mm / o.facets, patch.height_range_mm, patch.residual_rms, 1e3 * seconds);
     const double sigma = std::sqrt(eigenSymmetric2(kernel.cov_mm2).lambda_min);
     spdlog::info("traced caustic: mean ({:.4f}, {:.4f}) mm ({:.2f}% of sigma off), covariance {:.2f}% off (Frobenius)",
                  traced.mean_mm.x(), traced.mean_mm.y(), 100.0 * (traced.mean_mm - kernel.mean_mm).norm() / sigma,

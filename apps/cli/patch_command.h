@@ -10,8 +10,8 @@
 namespace caustic::cli {
 
 struct PatchCommand {
-    std::string mean_mm;   // "X,Y": the kernel's mean on the wall, relative to the patch centre
-    std::string cov_mm2;   // "A,B,C": the covariance [[A, B], [B, C]]
+    std::string mean_mm;  // "X,Y": the kernel's mean on the wall, relative to the patch centre
+    std::string cov_mm2;  // "A,B,C": the covariance [[A, B], [B, C]]
     std::filesystem::path output;
     double size_mm = 2.8;
     double distance_mm = 250.0;

@@ -2,13 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
-
 #include "caustic/core/io/user_files.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/lens/surface.h"
-#include "caustic/planner/plan.h"
+#include "caustic/core/util/error.h"
 #include "caustic/pipeline/config/machine_config.h"
 #include "caustic/pipeline/plan_files.h"
+#include "caustic/planner/plan.h"
 #include "cli/parse.h"
 #include "cli/progress_bar.h"
 
@@ -17,21 +16,28 @@ namespace caustic::cli {
 void addPlanCommand(CLI::App& app, PlanCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("plan", "Tool-compensated draft and fine toolpaths of a surface");
     sub->add_option("SURFACE", c.surface, "Surface PFM (with its JSON sidecar)")->required();
-    sub->add_option("-o,--output", c.output, "Plan directory to write (draft.ctp, fine.ctp, plan.json, previews)")->required();
+    sub->add_option("-o,--output", c.output, "Plan directory to write (draft.ctp, fine.ctp, plan.json, previews)")
+        ->required();
     sub->add_option("--machine", c.machine, "Machine file (default: the EGX-600, configs/machines/egx-600.toml)");
     sub->add_option("--tool", c.tool, "Tool file (default: the C2-171-010K, configs/tools/c2-171-010k.toml)");
-    sub->add_option("--stock", c.stock, "Stock file (default: 100 x 100 x 10 mm PMMA, configs/stock/pmma-100x100x10.toml)");
+    sub->add_option("--stock", c.stock,
+                    "Stock file (default: 100 x 100 x 10 mm PMMA, configs/stock/pmma-100x100x10.toml)");
     sub->add_option("--rough-tool", c.rough_tool,
-                    "End mill that roughs first (e.g. configs/tools/flat-3.175mm.toml); the tool then cuts the rest and the fine pass");
+                    "End mill that roughs first (e.g. configs/tools/flat-3.175mm.toml); the tool then cuts the rest "
+                    "and the fine pass");
     sub->add_option("--axis", c.axis, "Raster lines along x or y")->capture_default_str();
-    sub->add_flag("--one-way", c.one_way, "Cut every line in the same direction, retracting between them (default zig-zag)");
-    sub->add_option("--tolerance-mm", c.tolerance_mm, "One-sided simplification tolerance, below the machine's resolution (mm)")
+    sub->add_flag("--one-way", c.one_way,
+                  "Cut every line in the same direction, retracting between them (default zig-zag)");
+    sub->add_option("--tolerance-mm", c.tolerance_mm,
+                    "One-sided simplification tolerance, below the machine's resolution (mm)")
         ->capture_default_str();
-    sub->add_option("--margin-mm", c.margin_mm, "Moat cleared around the part, clipped to the stock (mm)")->capture_default_str();
+    sub->add_option("--margin-mm", c.margin_mm, "Moat cleared around the part, clipped to the stock (mm)")
+        ->capture_default_str();
     sub->add_option("--draft-stepover-mm", c.draft_stepover_mm, "Draft line spacing (mm; default from the tool file)");
     sub->add_option("--fine-stepover-mm", c.fine_stepover_mm, "Fine line spacing (mm; default from the tool file)");
     sub->add_option("--offset-mm", c.offset_mm, "The part's lower-left corner X,Y in the stock (mm; default centred)");
-    sub->add_flag("--no-simulate", c.no_simulate, "Skip the material-removal simulation (no gouge or residual figures)");
+    sub->add_flag("--no-simulate", c.no_simulate,
+                  "Skip the material-removal simulation (no gouge or residual figures)");
     sub->add_flag("--no-draft", c.no_draft, "Plan the fine pass only");
     sub->callback([&selected] { selected = true; });
 }
@@ -69,7 +75,8 @@ void runPlan(const PlanCommand& c, bool show_progress) {
     checkOutputs(outputs, inputs);
 
     ProgressBar bar(show_progress);
-    const planner::Plan plan = planner::planSurface(surface, machine, tool, stock, o, c.surface.string(), bar.callback());
+    const planner::Plan plan =
+        planner::planSurface(surface, machine, tool, stock, o, c.surface.string(), bar.callback());
     bar.finish();
     pipeline::writePlanDirectory(c.output, plan, machine, tool, stock, o, c.surface.string(), surface.pixel_mm);
 }

@@ -22,8 +22,9 @@ namespace caustic::cli {
 struct PlanCommand {
     std::filesystem::path surface;
     std::filesystem::path output;
-    std::optional<std::filesystem::path> machine, tool, stock;  // defaults: the built-in EGX-600, C2-171-010K, 100 mm PMMA
-    std::optional<std::filesystem::path> rough_tool;            // a flat or ball end mill that roughs first
+    std::optional<std::filesystem::path> machine, tool,
+        stock;                                        // defaults: the built-in EGX-600, C2-171-010K, 100 mm PMMA
+    std::optional<std::filesystem::path> rough_tool;  // a flat or ball end mill that roughs first
     std::string axis = "x";
     bool one_way = false;
     double tolerance_mm = 0.005;

@@ -5,21 +5,21 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/io/user_files.h"
 #include "caustic/core/io/json_file.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
+#include "caustic/pipeline/config/machine_config.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
 #include "cli/estimate_command.h"
-#include "caustic/pipeline/config/machine_config.h"
 
 namespace caustic::cli {
 namespace {
 
 struct Plan {
     planner::Toolpath toolpath;
-    std::optional<planner::Stock> stock;  // as plan.json records it
+    std::optional<planner::Stock> stock;          // as plan.json records it
     std::optional<planner::Point3> touch_off_mm;  // where every tool sets its Z origin
 };
 
@@ -40,7 +40,8 @@ Plan readPlan(const std::filesystem::path& dir) {
             st.name = s.at("name").get<std::string>();
             const auto size = s.at("size_mm").get<std::vector<double>>();
             const auto table = s.at("table_mm").get<std::vector<double>>();
-            if (size.size() != 3 || table.size() != 3) throw InputError(json_path.string() + ": stock size_mm and table_mm need 3 numbers");
+            if (size.size() != 3 || table.size() != 3)
+                throw InputError(json_path.string() + ": stock size_mm and table_mm need 3 numbers");
             st.size_x_mm = size[0];
             st.size_y_mm = size[1];
             st.thickness_mm = size[2];
@@ -59,7 +60,8 @@ Plan readPlan(const std::filesystem::path& dir) {
     }
     if (files.empty()) throw InputError(json_path.string() + ": lists no toolpaths");
     for (const std::string& f : files) {
-        if (std::filesystem::path(f).has_parent_path()) throw InputError(json_path.string() + ": toolpath '" + f + "' is not a file name");
+        if (std::filesystem::path(f).has_parent_path())
+            throw InputError(json_path.string() + ": toolpath '" + f + "' is not a file name");
         planner::Toolpath t = planner::readToolpath(dir / f);
         if (plan.toolpath.passes.empty()) {
             plan.toolpath = std::move(t);
@@ -77,11 +79,13 @@ void addPostCommand(CLI::App& app, PostCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("post", "A plan's toolpaths as a machine program (RML-1 or G-code)");
     sub->add_option("PLANDIR", c.plan_dir, "Plan directory written by `caustic plan` (plan.json and its toolpaths)")
         ->required();
-    sub->add_option("-o,--output", c.output, "Program to write: .rml (RML-1) or .nc (G-code); its sidecar goes beside it (.json)")
+    sub->add_option("-o,--output", c.output,
+                    "Program to write: .rml (RML-1) or .nc (G-code); its sidecar goes beside it (.json)")
         ->required();
     sub->add_option("--format", c.format, "rml or gcode (default: from the output's extension)");
     sub->add_option("--machine", c.machine, "Machine file (default: the EGX-600, configs/machines/egx-600.toml)");
-    sub->add_option("--stock", c.stock, "Stock file: its place on the table sets the envelope (default: plan.json's stock)");
+    sub->add_option("--stock", c.stock,
+                    "Stock file: its place on the table sets the envelope (default: plan.json's stock)");
     sub->add_option("--merge-tolerance-mm", c.options.merge_tolerance_mm,
                     "Merge collinear cut points when the merged cut is above them by at most this (mm); never below")
         ->capture_default_str();
@@ -89,7 +93,8 @@ void addPostCommand(CLI::App& app, PostCommand& c, bool& selected) {
                     "Bound on the tip surface's slope: heights are raised by it times the XY rounding shift")
         ->capture_default_str();
     sub->add_option("--spinup-s", c.options.spinup_s, "Dwell after the spindle starts (s)")->capture_default_str();
-    sub->add_flag("--compact", c.options.compact, "RML-1: no newline after each command (a byte less per command on the link)");
+    sub->add_flag("--compact", c.options.compact,
+                  "RML-1: no newline after each command (a byte less per command on the link)");
     sub->callback([&selected] { selected = true; });
 }
 
@@ -108,7 +113,8 @@ void runPost(const PostCommand& c) {
                 by_ext = lang;
             }
             if (by_ext != lang)
-                throw InputError("--format " + *c.format + " but the output " + c.output.string() + " is named for the other language");
+                throw InputError("--format " + *c.format + " but the output " + c.output.string() +
+                                 " is named for the other language");
         }
     } else {
         lang = postproc::languageOfFile(c.output);
@@ -149,8 +155,10 @@ void runPost(const PostCommand& c) {
 
     if (runs.size() > 1) {
         if (postproc::isJobPath(c.output))
-            throw InputError(c.output.string() + ": name the program (job.rml or job.nc); its job sidecar is written beside it");
-        pipeline::writePostedJob(c.output, pipeline::postJob(plan.toolpath, machine, stock, lang, *plan.touch_off_mm, c.output, c.options));
+            throw InputError(c.output.string() +
+                             ": name the program (job.rml or job.nc); its job sidecar is written beside it");
+        pipeline::writePostedJob(
+            c.output, pipeline::postJob(plan.toolpath, machine, stock, lang, *plan.touch_off_mm, c.output, c.options));
         return;
     }
     pipeline::writePostedProgram(c.output, pipeline::post(plan.toolpath, machine, stock, lang, c.options));

@@ -32,8 +32,8 @@ void ProgressBar::update(std::string_view stage, double fraction, std::string_vi
     const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
     std::string bar(static_cast<std::size_t>(filled), '#');
     bar.resize(kWidth, '.');
-    std::fprintf(stderr, "\r%-10.10s [%s] %5.1f%%  %6.1f s%s%-.40s", stage_.c_str(), bar.c_str(), permille / 10.0, elapsed,
-                 detail_.empty() ? "" : "  ", detail_.c_str());
+    std::fprintf(stderr, "\r%-10.10s [%s] %5.1f%%  %6.1f s%s%-.40s", stage_.c_str(), bar.c_str(), permille / 10.0,
+                 elapsed, detail_.empty() ? "" : "  ", detail_.c_str());
     std::fflush(stderr);
     drawn_ = true;
 }

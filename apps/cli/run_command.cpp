@@ -51,7 +51,8 @@ bool replacesEarlierRun(const fs::path& out, const fs::path& given) {
     if (!j.contains("files"))
         throw InputError(record.string() + ": lists no files of a run, so " + given.string() +
                          " is not recognisably an earlier run; choose another directory");
-    const std::string difference = manifestDifference(out, manifestFromJson(j.at("files"), record.string()), {"run.json"});
+    const std::string difference =
+        manifestDifference(out, manifestFromJson(j.at("files"), record.string()), {"run.json"});
     if (!difference.empty())
         throw InputError(given.string() + ": holds more than an earlier run (" + difference +
                          "); choose another directory");

@@ -16,10 +16,11 @@
 
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/io/json_file.h"
-#include "caustic/core/io/user_files.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/pfm.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/lens/surface.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "caustic/machine/device_link.h"
 #include "caustic/machine/grbl_device.h"
 #include "caustic/machine/journal.h"
@@ -27,15 +28,14 @@
 #include "caustic/machine/roland_device.h"
 #include "caustic/machine/streamer.h"
 #include "caustic/machine/termios_transport.h"
+#include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/dry_run.h"
 #include "caustic/planner/frame.h"
 #include "caustic/planner/machine.h"
 #include "caustic/postproc/job_io.h"
 #include "caustic/postproc/post_options.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
-#include "caustic/core/util/format.h"
-#include "caustic/pipeline/config/machine_config.h"
-#include "caustic/pipeline/dry_run.h"
 #include "cli/progress_bar.h"
 
 namespace caustic::cli {
@@ -45,12 +45,13 @@ std::atomic<int> g_control{0};
 std::atomic<int> g_confirmations{0};  // SIGUSR2s since the last tool-change prompt
 
 extern "C" void onSignal(int sig) {
-    if (sig == SIGUSR1) g_control.store(static_cast<int>(machine::StreamControl::pause));
+    if (sig == SIGUSR1)
+        g_control.store(static_cast<int>(machine::StreamControl::pause));
     else if (sig == SIGUSR2) {
         g_control.store(static_cast<int>(machine::StreamControl::run));
         g_confirmations.fetch_add(1);  // at a tool change: the operator's confirmation
-    }
-    else if (g_control.exchange(static_cast<int>(machine::StreamControl::abort)) == static_cast<int>(machine::StreamControl::abort)) {
+    } else if (g_control.exchange(static_cast<int>(machine::StreamControl::abort)) ==
+               static_cast<int>(machine::StreamControl::abort)) {
         // A second Ctrl-C while the safe stop runs: the operator wants out now.
         std::signal(sig, SIG_DFL);
         std::raise(sig);
@@ -86,7 +87,8 @@ postproc::ParsedProgram loadProgram(const std::filesystem::path& path, const pos
 }
 
 // The grbl simulator's soft limits: the machine's envelope around the stock, and the stock's floor.
-machine::GrblDeviceOptions grblLimits(machine::GrblDeviceOptions o, const planner::Machine& m, const planner::Stock& stock) {
+machine::GrblDeviceOptions grblLimits(machine::GrblDeviceOptions o, const planner::Machine& m,
+                                      const planner::Stock& stock) {
     o.limits_mm = postproc::envelopeInWorkFrame(m, stock);
     o.floor_z_mm = -stock.thickness_mm;
     return o;
@@ -120,7 +122,8 @@ PlanFrame readPlanFrame(const std::filesystem::path& dir, const std::optional<st
         f.stock.name = s.at("name").get<std::string>();
         const auto size = s.at("size_mm").get<std::vector<double>>();
         const auto table = s.at("table_mm").get<std::vector<double>>();
-        if (size.size() != 3 || table.size() != 3) throw InputError(json_path.string() + ": stock size_mm and table_mm need 3 numbers");
+        if (size.size() != 3 || table.size() != 3)
+            throw InputError(json_path.string() + ": stock size_mm and table_mm need 3 numbers");
         f.stock.size_x_mm = size[0];
         f.stock.size_y_mm = size[1];
         f.stock.thickness_mm = size[2];
@@ -137,10 +140,12 @@ PlanFrame readPlanFrame(const std::filesystem::path& dir, const std::optional<st
         f.design_path = *design;
     } else {
         f.design_path = surface;
-        if (!std::filesystem::exists(f.design_path) && std::filesystem::exists(dir / std::filesystem::path(surface).filename()))
+        if (!std::filesystem::exists(f.design_path) &&
+            std::filesystem::exists(dir / std::filesystem::path(surface).filename()))
             f.design_path = dir / std::filesystem::path(surface).filename();
         if (!std::filesystem::exists(f.design_path))
-            throw InputError(json_path.string() + ": its surface " + surface + " is not there; give --design SURFACE.pfm");
+            throw InputError(json_path.string() + ": its surface " + surface +
+                             " is not there; give --design SURFACE.pfm");
     }
     f.design = readSurface(f.design_path);
     f.placement.optics_origin_mm = f.design.origin_mm;
@@ -150,32 +155,45 @@ PlanFrame readPlanFrame(const std::filesystem::path& dir, const std::optional<st
 }  // namespace
 
 void addSendCommand(CLI::App& app, SendCommand& c, bool& selected) {
-    CLI::App* sub = app.add_subcommand("send", "Stream a program to the mill (or to the simulator), with a journal to resume from");
+    CLI::App* sub =
+        app.add_subcommand("send", "Stream a program to the mill (or to the simulator), with a journal to resume from");
     sub->add_option("PROGRAM", c.program,
                     "Program (.rml RML-1, .nc G-code; the sidecar PROGRAM.json names the language if any), or a job of "
                     "one program per tool (job.job.json, or its first program job.1.rml): the programs in order, "
                     "stopping for each tool change")
         ->required();
     CLI::Option* port = sub->add_option("--port", c.port, "Serial port (/dev/ttyUSB0) or pseudo-terminal (/dev/pts/N)");
-    CLI::Option* sim = sub->add_flag("--simulate", c.simulate, "Send to the in-process simulator (Roland for RML-1, grbl for G-code)");
+    CLI::Option* sim =
+        sub->add_flag("--simulate", c.simulate, "Send to the in-process simulator (Roland for RML-1, grbl for G-code)");
     port->excludes(sim);
     sub->add_option("--journal", c.journal, "Journal file: what the device confirmed (append-only)");
-    sub->add_flag("--resume", c.resume, "Resume from the journal's first unconfirmed command (a job: in the program it was in)");
+    sub->add_flag("--resume", c.resume,
+                  "Resume from the journal's first unconfirmed command (a job: in the program it was in)");
     sub->add_option("--baud", c.baud, "Baud rate (default 9600 for RML-1, 115200 for G-code)");
-    sub->add_option("--flow", c.flow, "Flow control: rtscts, dtrdsr, xonxoff or none (default rtscts for RML-1, none for G-code)");
+    sub->add_option("--flow", c.flow,
+                    "Flow control: rtscts, dtrdsr, xonxoff or none (default rtscts for RML-1, none for G-code)");
     sub->add_option("--grbl-mode", c.grbl_mode, "G-code streaming: char-count (default) or send-response");
     sub->add_option("--machine", c.machine, "Machine file (default: the built-in Roland EGX-600)");
-    sub->add_option("--stock", c.stock, "With --simulate: stock file for the travel limits, as dry-run (default: the built-in stock)");
+    sub->add_option("--stock", c.stock,
+                    "With --simulate: stock file for the travel limits, as dry-run (default: the built-in stock)");
     sub->add_option("--poll-s", c.poll_interval_s, "Status query interval (s, default 0.25)");
-    sub->add_option("--reply-timeout-s", c.reply_timeout_s, "An unanswered query means a stalled device (s, default 5)");
-    sub->add_option("--stall-timeout-s", c.stall_timeout_s, "No progress for this long past the time model: stalled (s, default 10)");
+    sub->add_option("--reply-timeout-s", c.reply_timeout_s,
+                    "An unanswered query means a stalled device (s, default 5)");
+    sub->add_option("--stall-timeout-s", c.stall_timeout_s,
+                    "No progress for this long past the time model: stalled (s, default 10)");
     sub->callback([&selected] { selected = true; });
 }
 
 void addDryRunCommand(CLI::App& app, DryRunCommand& c, bool& selected) {
-    CLI::App* sub = app.add_subcommand("dry-run", "Run a program on the simulated mill: the as-milled stock and the simulated time");
-    sub->add_option("PROGRAM", c.program, "Program (.rml RML-1, .nc G-code), or a job (job.job.json or job.1.rml): its programs in order")->required();
-    sub->add_option("-o,--output", c.output, "As-milled stock (PFM, machine-frame z in mm; JSON sidecar beside it); with --plan the as-milled Surface")->required();
+    CLI::App* sub = app.add_subcommand(
+        "dry-run", "Run a program on the simulated mill: the as-milled stock and the simulated time");
+    sub->add_option("PROGRAM", c.program,
+                    "Program (.rml RML-1, .nc G-code), or a job (job.job.json or job.1.rml): its programs in order")
+        ->required();
+    sub->add_option(
+           "-o,--output", c.output,
+           "As-milled stock (PFM, machine-frame z in mm; JSON sidecar beside it); with --plan the as-milled Surface")
+        ->required();
     sub->add_option("--machine", c.machine, "Machine file (default: the built-in Roland EGX-600)");
     sub->add_option("--tool", c.tools,
                     "Tool file (default: the built-in C2-171-010K, 30 degree cone: unverified); a job: one for each of "
@@ -183,7 +201,9 @@ void addDryRunCommand(CLI::App& app, DryRunCommand& c, bool& selected) {
         ->allow_extra_args(false);
     sub->add_option("--stock", c.stock, "Stock file (default: the built-in 100 x 100 x 10 mm PMMA)");
     sub->add_option("--pixel-mm", c.pixel_mm, "Heightmap pitch (mm, default 0.05; with --plan the design's)");
-    sub->add_option("--plan", c.plan, "Plan directory (plan.json): write the as-milled face as an optics-frame Surface for `caustic simulate`");
+    sub->add_option(
+        "--plan", c.plan,
+        "Plan directory (plan.json): write the as-milled face as an optics-frame Surface for `caustic simulate`");
     sub->add_option("--design", c.design, "With --plan: the designed surface (default: plan.json's surface)");
     sub->callback([&selected] { selected = true; });
 }
@@ -203,9 +223,12 @@ void addDeviceSimCommand(CLI::App& app, DeviceSimCommand& c, bool& selected) {
     sub->add_option("--error-at", c.error_at, "Fault: this command (0-based) fails");
     sub->add_option("--error-code", c.error_code, "Fault: with this code (ESC.E; grbl error:N)");
     sub->add_option("--garbage-after", c.garbage_after, "Fault: answer garbage after this many commands");
-    sub->add_option("--hangup-after", c.hangup_after, "Fault: close the pty after this many commands, then open a new one");
-    sub->add_flag("--mute", c.mute, "rml: answer no status queries (ESC.O, ESC.E, ESC.B), only the handshake (a flow-control-only mill)");
-    sub->add_flag("--power-cut", c.power_cut, "Fault: with --hangup-after, the device also loses power (its buffer and modal state)");
+    sub->add_option("--hangup-after", c.hangup_after,
+                    "Fault: close the pty after this many commands, then open a new one");
+    sub->add_flag("--mute", c.mute,
+                  "rml: answer no status queries (ESC.O, ESC.E, ESC.B), only the handshake (a flow-control-only mill)");
+    sub->add_flag("--power-cut", c.power_cut,
+                  "Fault: with --hangup-after, the device also loses power (its buffer and modal state)");
     sub->add_option("--idle-exit-s", c.idle_exit_s, "Exit after this long with nothing to do (s)");
     sub->callback([&selected] { selected = true; });
 }
@@ -231,15 +254,17 @@ std::unique_ptr<machine::Journal> openProgramJournal(const std::filesystem::path
         const machine::ResumePoint at = machine::resumePoint(program, s, static_cast<std::size_t>(m.rml_buffer_bytes));
         o.resume_from = at.from;
         if (at.start_over)
-            spdlog::warn("{}: the mill did not confirm what ran, and among what may have to run again is a command that "
-                         "may not be repeated: the job starts over from its first command ({} commands, {} bytes, run "
-                         "again at most)",
-                         path.string(), at.repeat_commands, at.repeat_bytes);
+            spdlog::warn(
+                "{}: the mill did not confirm what ran, and among what may have to run again is a command that "
+                "may not be repeated: the job starts over from its first command ({} commands, {} bytes, run "
+                "again at most)",
+                path.string(), at.repeat_commands, at.repeat_bytes);
         else if (at.unconfirmed)
-            spdlog::warn("{}: the mill did not confirm what ran: resuming at command {}, {} commands ({} bytes, at most "
-                         "rml_buffer_bytes = {} of the machine file behind the last one sent, and the one running) "
-                         "may run again, absolute moves along the same path",
-                         path.string(), at.from + 1, at.repeat_commands, at.repeat_bytes, m.rml_buffer_bytes);
+            spdlog::warn(
+                "{}: the mill did not confirm what ran: resuming at command {}, {} commands ({} bytes, at most "
+                "rml_buffer_bytes = {} of the machine file behind the last one sent, and the one running) "
+                "may run again, absolute moves along the same path",
+                path.string(), at.from + 1, at.repeat_commands, at.repeat_bytes, m.rml_buffer_bytes);
         // Check the re-entry before anything is opened.
         if (at.from > 0) machine::reentryCommands(program, at.from, m, read, o);
     } else if (exists) {
@@ -301,12 +326,14 @@ std::string waitForTool(const postproc::Job& job, std::size_t k) {
     const std::string step =
         k == 0 ? "before program 1 of " + std::to_string(job.programs.size()) + " (" + p.file + "): put in '" + p.tool +
                      "'; set the Z origin with its tip on the uncut top face at X " + fixed(t.x_mm, 3) + " Y " +
-                     fixed(t.y_mm, 3) + " mm (work frame, from the stock's lower-left corner): every tool of this job is set there"
+                     fixed(t.y_mm, 3) +
+                     " mm (work frame, from the stock's lower-left corner): every tool of this job is set there"
                : postproc::changeInstruction(job, k);
-    std::fprintf(stderr,
-                 "\n*** operator: %s.\n*** The spindle is off and the tool raised. When it is done, type the touch-off point "
-                 "\"%s\" and Enter (or send SIGUSR2 to pid %d).\n",
-                 step.c_str(), point.c_str(), static_cast<int>(::getpid()));
+    std::fprintf(
+        stderr,
+        "\n*** operator: %s.\n*** The spindle is off and the tool raised. When it is done, type the touch-off point "
+        "\"%s\" and Enter (or send SIGUSR2 to pid %d).\n",
+        step.c_str(), point.c_str(), static_cast<int>(::getpid()));
     std::fflush(stderr);
     // What was typed before the prompt does not count.
     if (::isatty(0)) ::tcflush(0, TCIFLUSH);
@@ -328,7 +355,8 @@ std::string waitForTool(const postproc::Job& job, std::size_t k) {
             typed.erase(0, eol + 1);
             if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
             if (namesPoint(line, t)) return "typed";
-            std::fprintf(stderr, "*** '%s' is not the touch-off point: set the Z origin at X %s Y %s, then type \"%s\"\n",
+            std::fprintf(stderr,
+                         "*** '%s' is not the touch-off point: set the Z origin at X %s Y %s, then type \"%s\"\n",
                          line.c_str(), fixed(t.x_mm, 3).c_str(), fixed(t.y_mm, 3).c_str(), point.c_str());
             std::fflush(stderr);
         }
@@ -378,14 +406,16 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
     for (std::size_t k = 0; k < target.programs.size(); ++k) {
         const std::filesystem::path& path = target.programs[k];
         postproc::ParsedProgram program = loadProgram(path, read);
-        if (!program.errors.empty()) throw InputError("send: the program has errors: " + program.errors.front().describe());
+        if (!program.errors.empty())
+            throw InputError("send: the program has errors: " + program.errors.front().describe());
         if (target.job) {
             if (program.program.language != target.job->language)
-                throw InputError(path.string() + ": not in the job's language (" + std::string(planner::toString(target.job->language)) + ")");
+                throw InputError(path.string() + ": not in the job's language (" +
+                                 std::string(planner::toString(target.job->language)) + ")");
             if (program.program.text.size() != target.job->programs[k].bytes)
-                throw InputError(path.string() + ": " + std::to_string(program.program.text.size()) + " bytes, but the job " +
-                                 target.job_path.string() + " lists " + std::to_string(target.job->programs[k].bytes) +
-                                 " (edited since it was posted?)");
+                throw InputError(path.string() + ": " + std::to_string(program.program.text.size()) +
+                                 " bytes, but the job " + target.job_path.string() + " lists " +
+                                 std::to_string(target.job->programs[k].bytes) + " (edited since it was posted?)");
         }
         machine::checkSpindleOnWhileCutting(program);
         hashes.push_back(machine::programHash(program.program.text));
@@ -408,13 +438,16 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
             if (s.finished == s.programs) throw InputError(c.journal->string() + ": the job already finished");
             first = s.finished;
         } else {
-            if (exists) throw InputError(c.journal->string() + ": a journal exists; resume with --resume, or remove it to start over");
+            if (exists)
+                throw InputError(c.journal->string() +
+                                 ": a journal exists; resume with --resume, or remove it to start over");
             for (std::size_t k = 0; k < programs.size(); ++k)
                 if (std::filesystem::exists(machine::programJournalPath(*c.journal, k), ec))
                     throw InputError(machine::programJournalPath(*c.journal, k).string() +
                                      ": a program's journal exists; resume with --resume, or remove it to start over");
         }
-        job_journal = std::make_unique<machine::JobJournal>(*c.journal, job_hash, programs.size(), target.job_path.string());
+        job_journal =
+            std::make_unique<machine::JobJournal>(*c.journal, job_hash, programs.size(), target.job_path.string());
         // Resuming in a program whose tool was confirmed: its own journal says where (it may not have begun).
         const std::filesystem::path pj = machine::programJournalPath(*c.journal, first);
         const bool begun = std::filesystem::exists(pj, ec) && std::filesystem::file_size(pj, ec) > 0;
@@ -468,7 +501,8 @@ void runSend(const SendCommand& c, bool show_progress, const std::string& comman
             }
             if (job_journal && !journal) {
                 o.resume_from = 0;
-                journal = openProgramJournal(machine::programJournalPath(*c.journal, k), false, path, program, m, read, o);
+                journal =
+                    openProgramJournal(machine::programJournalPath(*c.journal, k), false, path, program, m, read, o);
             }
         }
         o.journal = journal.get();
@@ -506,13 +540,15 @@ planner::Tool toolNamed(const std::string& name, const std::vector<planner::Tool
     for (const planner::Tool& t : given)
         if (t.name == name) return t;
     if (planner::Tool{}.name == name) return planner::Tool{};
-    throw InputError(program + " is cut with '" + name + "': give its tool file with --tool (one for each tool of the job)");
+    throw InputError(program + " is cut with '" + name +
+                     "': give its tool file with --tool (one for each tool of the job)");
 }
 
 }  // namespace
 
 void runDryRun(const DryRunCommand& c, bool show_progress) {
-    if (c.output.extension() != ".pfm") throw InputError(c.output.string() + ": the as-milled stock is written as PFM; name it *.pfm");
+    if (c.output.extension() != ".pfm")
+        throw InputError(c.output.string() + ": the as-milled stock is written as PFM; name it *.pfm");
     if (!(c.pixel_mm > 0.0)) throw InputError("--pixel-mm must be positive, got " + std::to_string(c.pixel_mm));
     const planner::Machine m = loadMachine(c.machine);
     std::vector<planner::Tool> given;
@@ -546,13 +582,15 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     std::vector<planner::Tool> tools;
     for (std::size_t k = 0; k < target.programs.size(); ++k) {
         programs.push_back(loadProgram(target.programs[k], read));
-        tools.push_back(target.job ? toolNamed(target.job->programs[k].tool, given, target.programs[k].string())
-                                   : given.empty() ? planner::Tool{} : given.front());
+        tools.push_back(target.job      ? toolNamed(target.job->programs[k].tool, given, target.programs[k].string())
+                        : given.empty() ? planner::Tool{}
+                                        : given.front());
     }
     std::vector<pipeline::DryRunOutcome> runs;
     for (std::size_t k = 0; k < programs.size(); ++k) {
         ProgressBar bar(show_progress);
-        runs.push_back(pipeline::dryRun(programs[k], m, tools[k], stock, c.pixel_mm, bar.sink(), k ? &runs.back().milled : nullptr));
+        runs.push_back(pipeline::dryRun(programs[k], m, tools[k], stock, c.pixel_mm, bar.sink(),
+                                        k ? &runs.back().milled : nullptr));
     }
     const pipeline::DryRunOutcome& d = runs.back();
     const planner::Heightmap& milled = d.milled;
@@ -607,9 +645,11 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
         j["pixel_mm"] = design.pixel_mm;
         writeSurface(c.output, surface);
         writeFileAtomically(report, j.dump(2) + "\n");
-        spdlog::info("dry-run: {}{} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote the as-milled "
-                     "surface {} (optics frame) and {}",
-                     what, commands, moves, hms(simulated_s), removed_mm3, c.output.string(), report.string());
+        spdlog::info(
+            "dry-run: {}{} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote the "
+            "as-milled "
+            "surface {} (optics frame) and {}",
+            what, commands, moves, hms(simulated_s), removed_mm3, c.output.string(), report.string());
         return;
     }
     FloatMap map;
@@ -619,13 +659,15 @@ void runDryRun(const DryRunCommand& c, bool show_progress) {
     const std::string pfm = encodePfm(map);
     writeFileAtomically(c.output, pfm);
     writeFileAtomically(sidecar, j.dump(2) + "\n");
-    spdlog::info("dry-run: {}{} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}", what,
-                 commands, moves, hms(simulated_s), removed_mm3, c.output.string(), sidecar.string());
+    spdlog::info("dry-run: {}{} commands, {} moves, simulated {} (link and machine), {:.1f} mm3 removed; wrote {}, {}",
+                 what, commands, moves, hms(simulated_s), removed_mm3, c.output.string(), sidecar.string());
 }
 
 void runDeviceSim(const DeviceSimCommand& c) {
-    if (c.dialect != "rml" && c.dialect != "gcode") throw InputError("device-sim: --dialect must be rml or gcode, got " + c.dialect);
-    if (c.mute && c.dialect != "rml") throw InputError("device-sim: --mute is for --dialect rml (grbl answers every line)");
+    if (c.dialect != "rml" && c.dialect != "gcode")
+        throw InputError("device-sim: --dialect must be rml or gcode, got " + c.dialect);
+    if (c.mute && c.dialect != "rml")
+        throw InputError("device-sim: --mute is for --dialect rml (grbl answers every line)");
     const planner::Machine m = loadMachine(c.machine);
     postproc::ReadOptions read;
     read.machine = m;
@@ -688,8 +730,8 @@ void runDeviceSim(const DeviceSimCommand& c) {
         break;
     }
     if (log) std::fclose(log);
-    spdlog::info("device-sim: {} commands executed, {} bytes overflowed, peak buffer {} bytes", device.executed().size(),
-                 device.overflowBytes(), device.peakBufferBytes());
+    spdlog::info("device-sim: {} commands executed, {} bytes overflowed, peak buffer {} bytes",
+                 device.executed().size(), device.overflowBytes(), device.peakBufferBytes());
     std::fprintf(stderr, "device-sim: peak buffer %zu bytes, overflow %zu bytes%s\n", device.peakBufferBytes(),
                  device.overflowBytes(), grbl && grbl->alarm() ? ", in alarm" : "");
     if (device.overflowBytes() > 0) std::fprintf(stderr, "device-sim: OVERFLOW %zu bytes\n", device.overflowBytes());

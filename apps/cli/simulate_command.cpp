@@ -7,18 +7,18 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "caustic/core/util/format.h"
 #include "caustic/core/io/atomic_file.h"
-#include "caustic/core/io/user_files.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/image_io.h"
-#include "caustic/core/simulation/metrics.h"
 #include "caustic/core/io/pfm.h"
-#include "caustic/core/simulation/designed_spot.h"
-#include "caustic/core/simulation/photon_tracer.h"
-#include "caustic/core/simulation/wave_optics.h"
+#include "caustic/core/io/user_files.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/core/lens/target.h"
+#include "caustic/core/simulation/designed_spot.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/simulation/wave_optics.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/util/format.h"
 #include "cli/progress_bar.h"
 
 namespace caustic::cli {
@@ -26,16 +26,17 @@ namespace {
 
 // Pixels of `pixel_mm` covering [x0, x1] x [y0, y1], centred on it.
 WallGrid rectangleGrid(const std::vector<double>& r, double pixel_mm) {
-    if (!std::all_of(r.begin(), r.end(), [](double v) { return std::isfinite(v); }) || !(r[2] > r[0]) ||
-        !(r[3] > r[1]))
-        throw InputError("--wall-mm must be X0,Y0,X1,Y1 with X1 > X0 and Y1 > Y0, got " + general(r[0]) + "," + general(r[1]) +
-                         "," + general(r[2]) + "," + general(r[3]));
+    if (!std::all_of(r.begin(), r.end(), [](double v) { return std::isfinite(v); }) || !(r[2] > r[0]) || !(r[3] > r[1]))
+        throw InputError("--wall-mm must be X0,Y0,X1,Y1 with X1 > X0 and Y1 > Y0, got " + general(r[0]) + "," +
+                         general(r[1]) + "," + general(r[2]) + "," + general(r[3]));
     if (!(pixel_mm > 0.0) || !std::isfinite(pixel_mm))
         throw InputError("--pixel-mm must be a positive number of mm, got " + general(pixel_mm));
     auto count = [&](double length) {
         const double q = length / pixel_mm, n = std::round(q);
         const double c = std::abs(q - n) <= 1e-9 * std::max(1.0, q) ? n : std::ceil(q);
-        if (c > 1e8) throw InputError("--wall-mm: " + general(length) + " mm in " + general(pixel_mm) + " mm pixels is too many");
+        if (c > 1e8)
+            throw InputError("--wall-mm: " + general(length) + " mm in " + general(pixel_mm) +
+                             " mm pixels is too many");
         return static_cast<int>(std::max(1.0, c));
     };
     WallGrid g;
@@ -101,7 +102,8 @@ void runWave(const SimulateCommand& c) {
         !(c.window_mm[2] > c.window_mm[0]) || !(c.window_mm[3] > c.window_mm[1]))
         throw InputError("--window-mm must be X0,Y0,X1,Y1 with X1 > X0 and Y1 > Y0");
     if (!(c.wave_pitch_um >= 0.0) || !std::isfinite(c.wave_pitch_um))
-        throw InputError("--wave-pitch-um must be 0 (automatic) or a positive number of um, got " + general(c.wave_pitch_um));
+        throw InputError("--wave-pitch-um must be 0 (automatic) or a positive number of um, got " +
+                         general(c.wave_pitch_um));
     if (c.distance_mm && (!(*c.distance_mm > 0.0) || !std::isfinite(*c.distance_mm)))
         throw InputError("--distance-mm must be a positive number of mm, got " + general(*c.distance_mm));
     if (!c.light_mm.empty()) throw InputError("--wave lights the window with collimated light; drop --light-mm");
@@ -112,7 +114,8 @@ void runWave(const SimulateCommand& c) {
         throw InputError("--normals must be smooth or bilinear, got '" + c.normals + "'");
 
     const Surface surface = readSurface(c.surface);
-    const std::optional<Surface> designed = c.designed ? std::optional<Surface>(readSurface(*c.designed)) : std::nullopt;
+    const std::optional<Surface> designed =
+        c.designed ? std::optional<Surface>(readSurface(*c.designed)) : std::nullopt;
     WaveOptions o;
     o.window_origin_mm = Eigen::Vector2d(c.window_mm[0], c.window_mm[1]);
     o.window_size_mm = Eigen::Vector2d(c.window_mm[2] - c.window_mm[0], c.window_mm[3] - c.window_mm[1]);
@@ -120,8 +123,10 @@ void runWave(const SimulateCommand& c) {
     o.pitch_mm = c.wave_pitch_um * 1e-3;
     o.normals = parseSurfaceNormals(c.normals);
     if (c.distance_mm) o.distance_mm = *c.distance_mm;
-    if (!c.wall_mm.empty()) o.wall = rectangleGrid(c.wall_mm, c.pixel_mm);
-    else o.wall.pixel_mm = c.pixel_mm;
+    if (!c.wall_mm.empty())
+        o.wall = rectangleGrid(c.wall_mm, c.pixel_mm);
+    else
+        o.wall.pixel_mm = c.pixel_mm;
 
     // The designed surface first: its wall is the one both are shown on.
     std::optional<WaveResult> reference;
@@ -136,9 +141,10 @@ void runWave(const SimulateCommand& c) {
     const double designed_kept =
         reference ? lightKept(reference->irradiance, spot, r.wall.pixel_mm, r.window_power_mm2) : kept;
     if (r.aliased_share > 0.0)
-        spdlog::warn("the sample pitch ({:.3g} um) is coarser than the {:.3g} um that carries every slope of the window: "
-                     "{:.2f}% of its light is dropped (it would land outside the computed window), not kept",
-                     r.pitch_mm * 1e3, r.required_pitch_mm * 1e3, 100.0 * r.aliased_share);
+        spdlog::warn(
+            "the sample pitch ({:.3g} um) is coarser than the {:.3g} um that carries every slope of the window: "
+            "{:.2f}% of its light is dropped (it would land outside the computed window), not kept",
+            r.pitch_mm * 1e3, r.required_pitch_mm * 1e3, 100.0 * r.aliased_share);
 
     const Image display = encodeForDisplay(r.irradiance, displayWhite(spot_source));
     const std::string png = encodePngGrey8(viewerFromWall(display, surface.reflective));
@@ -174,10 +180,11 @@ void runWave(const SimulateCommand& c) {
     writeFileAtomically(pfm_path, pfm);
     writeFileAtomically(c.output, png);
     if (c.metrics) writeFileAtomically(*c.metrics, metrics_text);
-    spdlog::info("wave optics over {:.3g} x {:.3g} mm at {:.3g} um ({} x {} samples, transform {} x {}), {} wavelengths, "
-                 "{:.2f} s: {:.2f}% of the light on the wall grid",
-                 o.window_size_mm.x(), o.window_size_mm.y(), r.pitch_mm * 1e3, r.samples_x, r.samples_y, r.fft_x,
-                 r.fft_y, o.wavelengths_nm.size(), r.seconds, 100.0 * r.on_wall_power_mm2 / r.window_power_mm2);
+    spdlog::info(
+        "wave optics over {:.3g} x {:.3g} mm at {:.3g} um ({} x {} samples, transform {} x {}), {} wavelengths, "
+        "{:.2f} s: {:.2f}% of the light on the wall grid",
+        o.window_size_mm.x(), o.window_size_mm.y(), r.pitch_mm * 1e3, r.samples_x, r.samples_y, r.fft_x, r.fft_y,
+        o.wavelengths_nm.size(), r.seconds, 100.0 * r.on_wall_power_mm2 / r.window_power_mm2);
     spdlog::info("light kept in the designed spot: {:.3f}{}", kept,
                  reference ? fmt::format(" (the designed surface: {:.3f})", designed_kept) : std::string());
     spdlog::info("wrote {}, {}{}", c.output.string(), pfm_path.string(), c.metrics ? ", " + c.metrics->string() : "");
@@ -188,7 +195,8 @@ void runWave(const SimulateCommand& c) {
 void addSimulateCommand(CLI::App& app, SimulateCommand& c, bool& selected) {
     CLI::App* sub = app.add_subcommand("simulate", "Trace photons through a lens (or off a mirror) onto the wall");
     sub->add_option("SURFACE", c.surface, "Surface PFM (with its JSON sidecar)")->required();
-    sub->add_option("-o,--output", c.output, "Caustic picture to write (PNG); the linear irradiance goes beside it (.pfm)")
+    sub->add_option("-o,--output", c.output,
+                    "Caustic picture to write (PNG); the linear irradiance goes beside it (.pfm)")
         ->required();
     sub->add_option("--distance-mm", c.distance_mm, "Flat face to wall, mm (default: the surface's design distance)");
     sub->add_option("--photons", c.photons, "Photons to trace (default 10000000)");
@@ -198,24 +206,27 @@ void addSimulateCommand(CLI::App& app, SimulateCommand& c, bool& selected) {
     sub->add_option("--normals", c.normals,
                     "The milled face between the samples: smooth (C1 bicubic, the default: a polished lens) or "
                     "bilinear (its normal jumps at every cell edge)");
-    sub->add_option("--light-mm", c.light_mm, "Point light X,Y,Z in mm, above the flat face (default: collimated from +z)")
+    sub->add_option("--light-mm", c.light_mm,
+                    "Point light X,Y,Z in mm, above the flat face (default: collimated from +z)")
         ->delimiter(',')
         ->expected(3);
     CLI::Option* wall =
         sub->add_option("--wall-mm", c.wall_mm, "Wall rectangle X0,Y0,X1,Y1 in mm (default: the lens's footprint)")
             ->delimiter(',')
             ->expected(4);
-    CLI::Option* target = sub->add_option(
-        "--target", c.target, "Target picture, laid on the wall centred under the lens; its pixels become the wall grid");
+    CLI::Option* target =
+        sub->add_option("--target", c.target,
+                        "Target picture, laid on the wall centred under the lens; its pixels become the wall grid");
     sub->add_option("--target-width-mm", c.target_width_mm, "Target width on the wall, mm (default: the lens's width)")
         ->needs(target);
-    sub->add_option("--metrics", c.metrics, "Metrics JSON to write (PSNR, SSIM and flux inside with --target; the photon accounting)");
+    sub->add_option("--metrics", c.metrics,
+                    "Metrics JSON to write (PSNR, SSIM and flux inside with --target; the photon accounting)");
     target->excludes(pixel);
     target->excludes(wall);
     CLI::Option* source_deg = sub->add_option(
         "--source-deg", c.source_deg, "Light source's angular diameter, degrees (the sun: 0.53; default 0: a point)");
-    CLI::Option* source_size =
-        sub->add_option("--source-size-mm", c.source_size_mm, "Light source's diameter, mm (with --source-distance-mm)");
+    CLI::Option* source_size = sub->add_option("--source-size-mm", c.source_size_mm,
+                                               "Light source's diameter, mm (with --source-distance-mm)");
     CLI::Option* source_distance = sub->add_option("--source-distance-mm", c.source_distance_mm,
                                                    "Light source's distance from the lens, mm (with --source-size-mm)");
     source_size->needs(source_distance);
@@ -269,7 +280,8 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
     o.normals = parseSurfaceNormals(c.normals);
     if (c.distance_mm) o.distance_mm = *c.distance_mm;
     if (c.source_deg) o.source_deg = *c.source_deg;
-    if (c.source_size_mm) o.source_deg = sourceAngularDiameterDeg(*c.source_size_mm, c.source_distance_mm.value_or(0.0));
+    if (c.source_size_mm)
+        o.source_deg = sourceAngularDiameterDeg(*c.source_size_mm, c.source_distance_mm.value_or(0.0));
     if (!c.light_mm.empty()) {
         o.point_light = true;
         o.light_mm = Eigen::Vector3d(c.light_mm[0], c.light_mm[1], c.light_mm[2]);
@@ -330,8 +342,10 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
         j["fresnel"] = c.fresnel;
         j["normals"] = toString(o.normals);
         j["reflective"] = surface.reflective;
-        if (o.point_light) j["light"] = {{"type", "point"}, {"position_mm", {o.light_mm.x(), o.light_mm.y(), o.light_mm.z()}}};
-        else j["light"] = {{"type", "collimated"}};
+        if (o.point_light)
+            j["light"] = {{"type", "point"}, {"position_mm", {o.light_mm.x(), o.light_mm.y(), o.light_mm.z()}}};
+        else
+            j["light"] = {{"type", "collimated"}};
         j["light"]["source_deg"] = o.source_deg;
         j["wall"] = {{"origin_mm", {r.wall.origin_mm.x(), r.wall.origin_mm.y()}},
                      {"pixel_mm", r.wall.pixel_mm},
@@ -349,7 +363,8 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
                            {"height_mm", target->height_mm},
                            {"origin_mm", {target->origin_mm.x(), target->origin_mm.y()}}};
             // PSNR is +infinity for a perfect match, which JSON cannot hold: null.
-            j["metrics"] = {{"psnr_db", std::isfinite(comparison->psnr_db) ? nlohmann::json(comparison->psnr_db) : nlohmann::json()},
+            j["metrics"] = {{"psnr_db", std::isfinite(comparison->psnr_db) ? nlohmann::json(comparison->psnr_db)
+                                                                           : nlohmann::json()},
                             {"ssim", comparison->ssim},
                             {"flux_inside_fraction", inside}};
         }
@@ -361,10 +376,11 @@ void runSimulate(const SimulateCommand& c, bool show_progress) {
     if (c.metrics) writeFileAtomically(*c.metrics, metrics_text);
 
     const double pct = 100.0 / static_cast<double>(a.traced);
-    spdlog::info("{} photons in {:.2f} s ({:.1f} M/s): {:.2f}% on the wall grid, {:.2f}% off it, {:.2f}% total internal "
-                 "reflection, {:.2f}% lost",
-                 a.traced, r.seconds, r.photons_per_second / 1e6, a.on_image * pct, a.off_image * pct,
-                 a.total_internal_reflection * pct, a.lost * pct);
+    spdlog::info(
+        "{} photons in {:.2f} s ({:.1f} M/s): {:.2f}% on the wall grid, {:.2f}% off it, {:.2f}% total internal "
+        "reflection, {:.2f}% lost",
+        a.traced, r.seconds, r.photons_per_second / 1e6, a.on_image * pct, a.off_image * pct,
+        a.total_internal_reflection * pct, a.lost * pct);
     spdlog::info("landing: mean ({:.3f}, {:.3f}) mm, sd ({:.3f}, {:.3f}) mm", r.mean_mm.x(), r.mean_mm.y(),
                  std::sqrt(std::max(0.0, r.cov_mm2(0, 0))), std::sqrt(std::max(0.0, r.cov_mm2(1, 1))));
     if (comparison)

@@ -65,9 +65,7 @@ ServeEnd serveDevice(Device& device, Transport& link, const ServeOptions& o) {
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
     const double dev0 = device.nowS();
-    auto deviceNow = [&] {
-        return dev0 + o.time_scale * std::chrono::duration<double>(Clock::now() - t0).count();
-    };
+    auto deviceNow = [&] { return dev0 + o.time_scale * std::chrono::duration<double>(Clock::now() - t0).count(); };
     auto last_activity = Clock::now();
     bool xoff_sent = false;
     auto last_xoff = Clock::now();

@@ -86,30 +86,49 @@ int grblErrorCode(const std::string& m) {
 
 std::string grblErrorName(int code) {
     switch (code) {
-        case 1: return "expected command letter";
-        case 2: return "bad number format";
-        case 3: return "invalid '$' statement";
-        case 4: return "negative value";
-        case 9: return "G-code locked out during alarm";
-        case 11: return "line overflow";
-        case 20: return "unsupported command";
-        case 21: return "modal group violation";
-        case 22: return "undefined feed rate";
-        case 25: return "repeated word";
-        case 27: return "invalid line number";
-        case 28: return "value word missing";
-        case 31: return "axis words where none are used";
-        case 36: return "unused value words";
-        default: return "see grbl's error codes";
+        case 1:
+            return "expected command letter";
+        case 2:
+            return "bad number format";
+        case 3:
+            return "invalid '$' statement";
+        case 4:
+            return "negative value";
+        case 9:
+            return "G-code locked out during alarm";
+        case 11:
+            return "line overflow";
+        case 20:
+            return "unsupported command";
+        case 21:
+            return "modal group violation";
+        case 22:
+            return "undefined feed rate";
+        case 25:
+            return "repeated word";
+        case 27:
+            return "invalid line number";
+        case 28:
+            return "value word missing";
+        case 31:
+            return "axis words where none are used";
+        case 36:
+            return "unused value words";
+        default:
+            return "see grbl's error codes";
     }
 }
 
 std::string grblAlarmName(int code) {
     switch (code) {
-        case 1: return "hard limit";
-        case 2: return "soft limit: a move outside the machine's travel";
-        case 3: return "reset while in motion: the position may be lost";
-        default: return "see grbl's alarm codes";
+        case 1:
+            return "hard limit";
+        case 2:
+            return "soft limit: a move outside the machine's travel";
+        case 3:
+            return "reset while in motion: the position may be lost";
+        default:
+            return "see grbl's alarm codes";
     }
 }
 
@@ -156,9 +175,11 @@ void GrblDevice::status() {
     }
     const std::size_t used = plannerBlocksUsed();
     char b[256];
-    std::snprintf(b, sizeof b, "<%s|MPos:%s,%s,%s|Bf:%zu,%zu|FS:%.0f,%.0f>", state, mm(p.x_mm).c_str(), mm(p.y_mm).c_str(),
-                  mm(p.z_mm).c_str(), options_.planner_blocks - std::min(used, options_.planner_blocks),
-                  options_.rx_buffer_bytes - rx_.size(), feed * 60.0, reader_->state().spindle_on ? reader_->state().spindle_rpm : 0.0);
+    std::snprintf(b, sizeof b, "<%s|MPos:%s,%s,%s|Bf:%zu,%zu|FS:%.0f,%.0f>", state, mm(p.x_mm).c_str(),
+                  mm(p.y_mm).c_str(), mm(p.z_mm).c_str(),
+                  options_.planner_blocks - std::min(used, options_.planner_blocks),
+                  options_.rx_buffer_bytes - rx_.size(), feed * 60.0,
+                  reader_->state().spindle_on ? reader_->state().spindle_rpm : 0.0);
     answer(b);
 }
 
@@ -168,7 +189,8 @@ bool GrblDevice::stopAll() {
     if (running_ && !queue_.front().moves.empty()) {
         // The running block stops where it is: its moves end there.
         const double d = run_end_s_ - run_start_s_;
-        const double f = held_ ? (d > 0.0 ? 1.0 - held_left_s_ / d : 1.0) : (d > 0.0 ? (now_s_ - run_start_s_) / d : 1.0);
+        const double f =
+            held_ ? (d > 0.0 ? 1.0 - held_left_s_ / d : 1.0) : (d > 0.0 ? (now_s_ - run_start_s_) / d : 1.0);
         std::size_t cut = 0;
         at = along(queue_.front().moves, f, &cut);
         if (keep_moves_ && cut > 0) {
@@ -290,10 +312,11 @@ void GrblDevice::takeLine(std::string line) {
     }
     for (const auto& m : scratch_) {
         const planner::Point3& p = m.to_mm;
-        const bool outside = options_.limits_mm && !options_.limits_mm->empty &&
-                             (p.x_mm < options_.limits_mm->lo.x_mm - 1e-9 || p.x_mm > options_.limits_mm->hi.x_mm + 1e-9 ||
-                              p.y_mm < options_.limits_mm->lo.y_mm - 1e-9 || p.y_mm > options_.limits_mm->hi.y_mm + 1e-9 ||
-                              p.z_mm < options_.limits_mm->lo.z_mm - 1e-9 || p.z_mm > options_.limits_mm->hi.z_mm + 1e-9);
+        const bool outside =
+            options_.limits_mm && !options_.limits_mm->empty &&
+            (p.x_mm < options_.limits_mm->lo.x_mm - 1e-9 || p.x_mm > options_.limits_mm->hi.x_mm + 1e-9 ||
+             p.y_mm < options_.limits_mm->lo.y_mm - 1e-9 || p.y_mm > options_.limits_mm->hi.y_mm + 1e-9 ||
+             p.z_mm < options_.limits_mm->lo.z_mm - 1e-9 || p.z_mm > options_.limits_mm->hi.z_mm + 1e-9);
         const bool below = options_.floor_z_mm && p.z_mm < *options_.floor_z_mm - 1e-9;
         if (outside || below) {
             raiseAlarm(2);
@@ -305,7 +328,8 @@ void GrblDevice::takeLine(std::string line) {
     b.moves = scratch_;
     b.duration_s = clock_.add(scratch_) + r.dwell_s;
     using K = postproc::CommandKind;
-    b.ok_when_done = scratch_.empty() && (r.command.kind == K::Spindle || r.command.kind == K::Dwell || r.command.kind == K::End);
+    b.ok_when_done =
+        scratch_.empty() && (r.command.kind == K::Spindle || r.command.kind == K::Dwell || r.command.kind == K::End);
     pending_ = std::move(b);
 }
 
@@ -316,7 +340,8 @@ bool GrblDevice::pump() {
         if (pending_) {
             if (pending_->ok_when_done) {
                 if (!queue_.empty()) break;  // synchronised: waits for the planner to empty
-            } else if (!pending_->moves.empty() && plannerBlocksUsed() + pending_->moves.size() > options_.planner_blocks) {
+            } else if (!pending_->moves.empty() &&
+                       plannerBlocksUsed() + pending_->moves.size() > options_.planner_blocks) {
                 break;
             }
             const bool later = pending_->ok_when_done;
@@ -342,8 +367,7 @@ bool GrblDevice::pump() {
 }
 
 void GrblDevice::work() {
-    while (pump() | settle()) {
-    }
+    while (pump() | settle()) {}
 }
 
 void GrblDevice::startNext() {

@@ -82,14 +82,16 @@ class GrblStreamer : public StreamSession {
         budget_ = o_.grbl_rx_bytes;
         for (const Item& it : items_)
             if (it.line.size() > budget_)
-                throw InputError("send: " + (it.index >= 0 ? describeCommand(p_, static_cast<std::size_t>(it.index)) : "a re-entry line") +
-                                 " is longer than the device's receive buffer (" + std::to_string(budget_) + " bytes)");
+                throw InputError(
+                    "send: " +
+                    (it.index >= 0 ? describeCommand(p_, static_cast<std::size_t>(it.index)) : "a re-entry line") +
+                    " is longer than the device's receive buffer (" + std::to_string(budget_) + " bytes)");
         planQueue(items_);
     }
 
     struct Item {
-        std::string line;  // with its '\n'
-        long index = -1;   // program command; -1 for re-entry
+        std::string line;        // with its '\n'
+        long index = -1;         // program command; -1 for re-entry
         std::size_t blocks = 0;  // planner blocks (moves) it takes
     };
 
@@ -123,7 +125,8 @@ class GrblStreamer : public StreamSession {
             if (!line.empty()) handleLine(line);
         }
         if (rx_.size() > 4096) {
-            fault_ = "garbage from the device: " + std::to_string(rx_.size()) + " bytes without a line end; " + confirmedText();
+            fault_ = "garbage from the device: " + std::to_string(rx_.size()) + " bytes without a line end; " +
+                     confirmedText();
             rx_.clear();
         }
     }
@@ -137,8 +140,10 @@ class GrblStreamer : public StreamSession {
         if (a.rfind("Grbl ", 0) == 0) {
             ++banners_;
             if (in_job_ && !stopping_ && fault_.empty())
-                fault_ = "the device reset during the job (a power cut, or its reset): its buffer and modal state are gone; " +
-                         confirmedText();
+                fault_ =
+                    "the device reset during the job (a power cut, or its reset): its buffer and modal state are "
+                    "gone; " +
+                    confirmedText();
             reset_seen_ = true;
             return;
         }
@@ -179,7 +184,8 @@ class GrblStreamer : public StreamSession {
                 in_flight_ -= items_[acked_].line.size();
                 ++acked_;
             }
-            const std::string name = alarm ? grblAlarmName(static_cast<int>(code)) : grblErrorName(static_cast<int>(code));
+            const std::string name =
+                alarm ? grblAlarmName(static_cast<int>(code)) : grblErrorName(static_cast<int>(code));
             setFault("the device reported " + a + " (" + name + ") at " + itemText(at) +
                          "; the job is stopped, the tool raised and the spindle off; " + confirmedText(),
                      true);
@@ -250,7 +256,8 @@ class GrblStreamer : public StreamSession {
         while (state_ == "Run" || state_.rfind("Hold", 0) == 0 || state_ == "Jog" || state_ == "Home") {
             if (state_.rfind("Hold", 0) == 0)
                 throw JobError("the device is in a feed hold from before this job; resume (~) or reset it first");
-            if (now() > deadline) throw JobError("the device stays busy (" + state_ + "): it never became idle before the job");
+            if (now() > deadline)
+                throw JobError("the device stays busy (" + state_ + "): it never became idle before the job");
             link_.sleep(Millis(100));
             queryStatus("before the job");
         }
@@ -262,21 +269,24 @@ class GrblStreamer : public StreamSession {
         const double banner_deadline = now() + o_.reply_timeout_s;
         while (!reset_seen_) {
             if (now() >= banner_deadline)
-                throw JobError("the device does not answer: no banner after a soft reset within " + general(o_.reply_timeout_s) + " s");
+                throw JobError("the device does not answer: no banner after a soft reset within " +
+                               general(o_.reply_timeout_s) + " s");
             readSome(Millis(20));
         }
         fault_.clear();
         queryStatus("after the reset");
         if (state_ == "Alarm")
-            throw JobError("the device is in alarm after a reset: check the machine, unlock it ($X) or home it, then send again");
+            throw JobError(
+                "the device is in alarm after a reset: check the machine, unlock it ($X) or home it, then send again");
         if (state_ != "Idle") throw JobError("the device is not idle after a reset (" + state_ + ")");
         planner_blocks_ = last_bf_blocks_;
         if (last_bf_rx_ > 0) budget_ = std::min(budget_, static_cast<std::size_t>(last_bf_rx_));
         for (const Item& it : items_)
             if (it.line.size() > budget_)
-                throw JobError("the device's receive buffer (" + std::to_string(budget_) + " bytes) is smaller than a line of the program");
-        spdlog::debug("{}: grbl idle, {} planner blocks, {} bytes of receive buffer, {}", link_.name(), planner_blocks_, budget_,
-                      toString(o_.grbl_mode));
+                throw JobError("the device's receive buffer (" + std::to_string(budget_) +
+                               " bytes) is smaller than a line of the program");
+        spdlog::debug("{}: grbl idle, {} planner blocks, {} bytes of receive buffer, {}", link_.name(), planner_blocks_,
+                      budget_, toString(o_.grbl_mode));
         in_job_ = true;
     }
 
@@ -296,7 +306,8 @@ class GrblStreamer : public StreamSession {
             if (!talk) return;
             const double d = now() + o_.reply_timeout_s;
             while (!reset_seen_ && now() < d) readSome(Millis(20));
-            for (const std::string& line : postproc::makeDialect(postproc::Language::Gcode, m_)->raiseAndStop(m_.safe_z_mm)) {
+            for (const std::string& line :
+                 postproc::makeDialect(postproc::Language::Gcode, m_)->raiseAndStop(m_.safe_z_mm)) {
                 const std::size_t before = stop_answers_;
                 writeAll(line + "\n", 10.0, "'" + line + "'");
                 const double dl = now() + o_.reply_timeout_s;
@@ -378,8 +389,10 @@ class GrblStreamer : public StreamSession {
             const bool more = !paused && maySend();
             long wait_ms = 0;
             if (!wrote && !more)  // nothing to send: sleep in the read until a reply or the next poll is due
-                wait_ms = status_outstanding_ ? 20
-                                              : std::clamp<long>(std::lround(1000.0 * (o_.poll_interval_s - (now() - last_poll))), 1, 20);
+                wait_ms =
+                    status_outstanding_
+                        ? 20
+                        : std::clamp<long>(std::lround(1000.0 * (o_.poll_interval_s - (now() - last_poll))), 1, 20);
             readSome(Millis(wait_ms));
             if (!fault_.empty()) stop(fault_, stop_needed_);
             if (next_ == items_.size() && acked_ == items_.size() && idle_after_last_ack_) {

@@ -48,7 +48,8 @@ std::optional<std::uint64_t> hex64(std::string_view t) {
 // mid-write, is dropped), each as its key and the rest: line(key, rest, bare,
 // bad), `bare` when the key stands alone, bad(why) the InputError naming the line.
 template <class Line>
-void forEachLine(std::string_view text, std::string_view header, const std::string& name, const char* what, Line&& line) {
+void forEachLine(std::string_view text, std::string_view header, const std::string& name, const char* what,
+                 Line&& line) {
     if (text.substr(0, header.size()) != header) throw InputError(name + ": not a caustic " + what);
     text = text.substr(0, text.find_last_of('\n') + 1);
     std::size_t line_no = 1;
@@ -61,7 +62,8 @@ void forEachLine(std::string_view text, std::string_view header, const std::stri
             return InputError(name + ": line " + std::to_string(line_no) + ": " + why);
         };
         const std::size_t sp = l.find(' ');
-        line(l.substr(0, sp), sp == std::string_view::npos ? std::string_view() : l.substr(sp + 1), sp == std::string_view::npos, bad);
+        line(l.substr(0, sp), sp == std::string_view::npos ? std::string_view() : l.substr(sp + 1),
+             sp == std::string_view::npos, bad);
     }
 }
 
@@ -94,45 +96,51 @@ std::string hex16(std::uint64_t v) {
 JournalState parseJournal(std::string_view text, const std::string& name) {
     JournalState s;
     bool have_program = false;
-    forEachLine(text, "caustic-journal 1\n", name, "journal", [&](std::string_view key, std::string_view rest, bool bare, const auto& bad) {
-        if (key == "program") {
-            if (have_program) throw bad("a second program line");
-            const std::size_t sp2 = rest.find(' ');
-            const std::optional<std::uint64_t> h = hex64(rest.substr(0, sp2));
-            if (!h) throw bad("the program's hash must be 16 hex digits");
-            const std::string_view after = sp2 == std::string_view::npos ? std::string_view() : rest.substr(sp2 + 1);
-            const std::optional<std::uint64_t> n = decimal(after.substr(0, after.find(' ')));
-            if (!n || *n > kMaxJournalCommands) throw bad("the program's command count is not a count");
-            s.program_hash = *h;
-            s.commands = static_cast<std::size_t>(*n);
-            have_program = true;
-            return;
-        }
-        if (key == "finished" && bare) {
-            if (!have_program) throw bad("'finished' before the program line");
-            s.finished = true;
-            return;
-        }
-        if (key != "done" && key != "sent" && key != "resume") throw bad("not a journal line");
-        if (!have_program) throw bad("'" + std::string(key) + "' before the program line");
-        const std::optional<std::uint64_t> k = decimal(rest);
-        if (!k) throw bad("'" + std::string(key) + "' needs a count");
-        if (*k > s.commands)
-            throw bad(std::string(key) + " " + std::to_string(*k) + " is past the program's " + std::to_string(s.commands) +
-                      " commands");
-        const std::size_t v = static_cast<std::size_t>(*k);
-        if (key == "done") s.done = std::max(s.done, v);
-        else if (key == "sent") s.sent = std::max(s.sent, v);
-        else {
-            s.resumed_at = v;
-            s.sent = 0;  // `sent` is per session
-        }
-    });
+    forEachLine(text, "caustic-journal 1\n", name, "journal",
+                [&](std::string_view key, std::string_view rest, bool bare, const auto& bad) {
+                    if (key == "program") {
+                        if (have_program) throw bad("a second program line");
+                        const std::size_t sp2 = rest.find(' ');
+                        const std::optional<std::uint64_t> h = hex64(rest.substr(0, sp2));
+                        if (!h) throw bad("the program's hash must be 16 hex digits");
+                        const std::string_view after =
+                            sp2 == std::string_view::npos ? std::string_view() : rest.substr(sp2 + 1);
+                        const std::optional<std::uint64_t> n = decimal(after.substr(0, after.find(' ')));
+                        if (!n || *n > kMaxJournalCommands) throw bad("the program's command count is not a count");
+                        s.program_hash = *h;
+                        s.commands = static_cast<std::size_t>(*n);
+                        have_program = true;
+                        return;
+                    }
+                    if (key == "finished" && bare) {
+                        if (!have_program) throw bad("'finished' before the program line");
+                        s.finished = true;
+                        return;
+                    }
+                    if (key != "done" && key != "sent" && key != "resume") throw bad("not a journal line");
+                    if (!have_program) throw bad("'" + std::string(key) + "' before the program line");
+                    const std::optional<std::uint64_t> k = decimal(rest);
+                    if (!k) throw bad("'" + std::string(key) + "' needs a count");
+                    if (*k > s.commands)
+                        throw bad(std::string(key) + " " + std::to_string(*k) + " is past the program's " +
+                                  std::to_string(s.commands) + " commands");
+                    const std::size_t v = static_cast<std::size_t>(*k);
+                    if (key == "done")
+                        s.done = std::max(s.done, v);
+                    else if (key == "sent")
+                        s.sent = std::max(s.sent, v);
+                    else {
+                        s.resumed_at = v;
+                        s.sent = 0;  // `sent` is per session
+                    }
+                });
     if (!have_program) throw InputError(name + ": the journal has no program line");
     return s;
 }
 
-JournalState readJournal(const std::filesystem::path& path) { return parseJournal(readJournalText(path), path.string()); }
+JournalState readJournal(const std::filesystem::path& path) {
+    return parseJournal(readJournalText(path), path.string());
+}
 
 Journal::Journal(const std::filesystem::path& path, std::uint64_t hash, std::size_t commands,
                  const std::string& program_name, double flush_interval_s)
@@ -221,37 +229,40 @@ std::filesystem::path programJournalPath(const std::filesystem::path& job_journa
 JobJournalState parseJobJournal(std::string_view text, const std::string& name) {
     JobJournalState s;
     bool have_job = false;
-    forEachLine(text, "caustic-job-journal 1\n", name, "job journal", [&](std::string_view key, std::string_view rest, bool, const auto& bad) {
-        const std::size_t sp2 = rest.find(' ');
-        const std::string_view first = rest.substr(0, sp2);
-        const std::string_view after = sp2 == std::string_view::npos ? std::string_view() : rest.substr(sp2 + 1);
-        if (key == "job") {
-            if (have_job) throw bad("a second job line");
-            const std::optional<std::uint64_t> h = hex64(first);
-            if (!h) throw bad("the job's hash must be 16 hex digits");
-            const std::optional<std::uint64_t> n = decimal(after.substr(0, after.find(' ')));
-            if (!n || *n < 1 || *n > 1000) throw bad("the job's program count is not a count");
-            s.job_hash = *h;
-            s.programs = static_cast<std::size_t>(*n);
-            have_job = true;
-            return;
-        }
-        if (key != "confirmed" && key != "finished") throw bad("not a job journal line");
-        if (!have_job) throw bad(std::string(key) + " before the job line");
-        const std::optional<std::uint64_t> k = decimal(first);
-        if (!k || *k < 1 || *k > s.programs) throw bad(std::string(key) + " needs a program number from 1 to " + std::to_string(s.programs));
-        if (key == "confirmed") {
-            if (after != "typed" && after != "signal") throw bad("confirmed needs 'typed' or 'signal'");
-            if (*k != s.finished + 1 || s.confirmed != s.finished)
-                throw bad("program " + std::to_string(*k) + " confirmed out of order");
-            s.confirmed = static_cast<std::size_t>(*k);
-        } else {
-            if (sp2 != std::string_view::npos) throw bad("finished takes a program number alone");
-            if (*k != s.confirmed || s.finished + 1 != *k)
-                throw bad("program " + std::to_string(*k) + " finished before its tool was confirmed");
-            s.finished = static_cast<std::size_t>(*k);
-        }
-    });
+    forEachLine(text, "caustic-job-journal 1\n", name, "job journal",
+                [&](std::string_view key, std::string_view rest, bool, const auto& bad) {
+                    const std::size_t sp2 = rest.find(' ');
+                    const std::string_view first = rest.substr(0, sp2);
+                    const std::string_view after =
+                        sp2 == std::string_view::npos ? std::string_view() : rest.substr(sp2 + 1);
+                    if (key == "job") {
+                        if (have_job) throw bad("a second job line");
+                        const std::optional<std::uint64_t> h = hex64(first);
+                        if (!h) throw bad("the job's hash must be 16 hex digits");
+                        const std::optional<std::uint64_t> n = decimal(after.substr(0, after.find(' ')));
+                        if (!n || *n < 1 || *n > 1000) throw bad("the job's program count is not a count");
+                        s.job_hash = *h;
+                        s.programs = static_cast<std::size_t>(*n);
+                        have_job = true;
+                        return;
+                    }
+                    if (key != "confirmed" && key != "finished") throw bad("not a job journal line");
+                    if (!have_job) throw bad(std::string(key) + " before the job line");
+                    const std::optional<std::uint64_t> k = decimal(first);
+                    if (!k || *k < 1 || *k > s.programs)
+                        throw bad(std::string(key) + " needs a program number from 1 to " + std::to_string(s.programs));
+                    if (key == "confirmed") {
+                        if (after != "typed" && after != "signal") throw bad("confirmed needs 'typed' or 'signal'");
+                        if (*k != s.finished + 1 || s.confirmed != s.finished)
+                            throw bad("program " + std::to_string(*k) + " confirmed out of order");
+                        s.confirmed = static_cast<std::size_t>(*k);
+                    } else {
+                        if (sp2 != std::string_view::npos) throw bad("finished takes a program number alone");
+                        if (*k != s.confirmed || s.finished + 1 != *k)
+                            throw bad("program " + std::to_string(*k) + " finished before its tool was confirmed");
+                        s.finished = static_cast<std::size_t>(*k);
+                    }
+                });
     if (!have_job) throw InputError(name + ": the job journal has no job line");
     return s;
 }
@@ -275,7 +286,8 @@ JobJournal::JobJournal(const std::filesystem::path& path, std::uint64_t job_hash
     if (fresh) {
         state_.job_hash = job_hash;
         state_.programs = programs;
-        append("caustic-job-journal 1\njob " + hex16(job_hash) + " " + std::to_string(programs) + " " + job_name + "\n");
+        append("caustic-job-journal 1\njob " + hex16(job_hash) + " " + std::to_string(programs) + " " + job_name +
+               "\n");
     }
 }
 

@@ -35,7 +35,8 @@ double MotionClock::add(const std::vector<postproc::CanonicalMove>& moves, std::
         const postproc::CanonicalMove& m = moves[k];
         if (!window_.empty()) {
             const auto& last = window_.back();
-            const bool same = last.motion == m.motion && (m.motion == postproc::Motion::Rapid || last.feed_mm_s == m.feed_mm_s) &&
+            const bool same = last.motion == m.motion &&
+                              (m.motion == postproc::Motion::Rapid || last.feed_mm_s == m.feed_mm_s) &&
                               last.to_mm == m.from_mm;
             if (!same) reset();
         }

@@ -61,10 +61,12 @@ int openLockFile(const std::filesystem::path& file, const std::string& port) {
     int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
     if (fd >= 0) return fd;
     if (errno != EEXIST)
-        throw InputError(file.string() + ": cannot create the lock file for " + port + " (" + std::strerror(errno) + ")");
-    const std::string refuse = file.string() + ": not a lock file this user made (a symlink, a hard link or another kind of file); "
+        throw InputError(file.string() + ": cannot create the lock file for " + port + " (" + std::strerror(errno) +
+                         ")");
+    const std::string refuse = file.string() +
+                               ": not a lock file this user made (a symlink, a hard link or another kind of file); "
                                "refusing to use it; remove it if it is stale";
-    struct stat before{};
+    struct stat before {};
     if (::lstat(file.c_str(), &before) != 0) return -1;  // gone meanwhile: try again
     if (!S_ISREG(before.st_mode)) throw InputError(refuse);
     fd = ::open(file.c_str(), O_RDWR | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
@@ -73,8 +75,9 @@ int openLockFile(const std::filesystem::path& file, const std::string& port) {
         if (errno == ELOOP) throw InputError(refuse);
         throw InputError(file.string() + ": cannot open the lock file for " + port + " (" + std::strerror(errno) + ")");
     }
-    struct stat st{};
-    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_uid != ::geteuid() || st.st_nlink != 1 || !sameFile(st, before)) {
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_uid != ::geteuid() || st.st_nlink != 1 ||
+        !sameFile(st, before)) {
         ::close(fd);
         throw InputError(refuse);
     }
@@ -95,7 +98,8 @@ PortLock::PortLock(const std::string& port, const std::string& holder) : file_(l
             throw InputError(file_.string() + ": cannot lock (" + std::strerror(e) + ")");
         }
         // The last holder removes the file when it ends: a lock on a file no longer at the name is none.
-        struct stat held{}, named{};
+        struct stat held {
+        }, named{};
         if (::fstat(fd, &held) != 0 || ::lstat(file_.c_str(), &named) != 0 || !sameFile(held, named)) {
             ::close(fd);
             continue;
@@ -113,8 +117,10 @@ PortLock::~PortLock() {
     if (fd_ < 0) return;
     // Removed while held, so that no lock file is left behind for the port; a
     // sender that opened it meanwhile sees it is gone and takes a new one.
-    struct stat held{}, named{};
-    if (::fstat(fd_, &held) == 0 && ::lstat(file_.c_str(), &named) == 0 && sameFile(held, named)) ::unlink(file_.c_str());
+    struct stat held {
+    }, named{};
+    if (::fstat(fd_, &held) == 0 && ::lstat(file_.c_str(), &named) == 0 && sameFile(held, named))
+        ::unlink(file_.c_str());
     ::close(fd_);  // releases the flock
 }
 
@@ -122,14 +128,16 @@ std::optional<std::string> lockHolder(const std::string& port) {
     const std::filesystem::path file = lockFilePath(port);
     const int fd = ::open(file.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) return std::nullopt;
-    struct stat st{};
+    struct stat st {};
     if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
         ::close(fd);
         return std::nullopt;
     }
     std::optional<std::string> who;
-    if (::flock(fd, LOCK_SH | LOCK_NB) == 0) ::flock(fd, LOCK_UN);
-    else who = holderText(readAll(fd));
+    if (::flock(fd, LOCK_SH | LOCK_NB) == 0)
+        ::flock(fd, LOCK_UN);
+    else
+        who = holderText(readAll(fd));
     ::close(fd);
     return who;
 }

@@ -14,20 +14,24 @@ planner::Heightmap milledStock(const planner::Heightmap& stock, const std::vecto
     pass.name = "executed";
     pass.moves.reserve(moves.size());
     for (const auto& m : moves)
-        pass.moves.push_back({m.motion == postproc::Motion::Rapid ? planner::MoveKind::Rapid : planner::MoveKind::Cut, m.to_mm});
+        pass.moves.push_back(
+            {m.motion == postproc::Motion::Rapid ? planner::MoveKind::Rapid : planner::MoveKind::Cut, m.to_mm});
     return planner::removeMaterial(stock, pass, moves.front().from_mm, tool);
 }
 
 RolandDevice::RolandDevice(const planner::Machine& machine, RolandDeviceOptions options, postproc::ReadOptions read)
     : options_(options), reader_(postproc::Language::Rml1, read), clock_(machine) {
     options_.stop_free_bytes = std::min(options_.stop_free_bytes, options_.buffer_bytes);
-    options_.resume_free_bytes = std::clamp(options_.resume_free_bytes, options_.stop_free_bytes, options_.buffer_bytes);
+    options_.resume_free_bytes =
+        std::clamp(options_.resume_free_bytes, options_.stop_free_bytes, options_.buffer_bytes);
 }
 
 void RolandDevice::updateFlow() {
     const std::size_t free = freeBytes();
-    if (ready_ && free < options_.stop_free_bytes) ready_ = false;
-    else if (!ready_ && free >= options_.resume_free_bytes) ready_ = true;
+    if (ready_ && free < options_.stop_free_bytes)
+        ready_ = false;
+    else if (!ready_ && free >= options_.resume_free_bytes)
+        ready_ = true;
 }
 
 void RolandDevice::escape(char letter) {
@@ -48,9 +52,15 @@ void RolandDevice::escape(char letter) {
             output_ += std::to_string(error_) + "\r";
             error_ = 0;
             break;
-        case 'B': output_ += std::to_string(freeBytes()) + "\r"; break;
-        case 'O': output_ += std::string(idle() && !halted_ ? "8" : "0") + "\r"; break;
-        default: error_ = 11; break;  // an escape it does not know (RML-1: error 11, unverified)
+        case 'B':
+            output_ += std::to_string(freeBytes()) + "\r";
+            break;
+        case 'O':
+            output_ += std::string(idle() && !halted_ ? "8" : "0") + "\r";
+            break;
+        default:
+            error_ = 11;
+            break;  // an escape it does not know (RML-1: error 11, unverified)
     }
 }
 
@@ -122,7 +132,8 @@ void RolandDevice::startCommands(bool scan) {
         }
         const double duration = clock_.add(scratch_) + r.dwell_s;
         std::string body(text);
-        body.erase(std::remove_if(body.begin(), body.end(), [](char ch) { return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n'; }),
+        body.erase(std::remove_if(body.begin(), body.end(),
+                                  [](char ch) { return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n'; }),
                    body.end());
         if (!body.empty() && body.back() == ';') body.pop_back();
         if (!body.empty()) executed_.push_back({std::move(body), now_s_, now_s_ + duration});
@@ -144,9 +155,7 @@ void RolandDevice::advanceTo(double t_s) {
     now_s_ = std::max(now_s_, t_s);
 }
 
-double RolandDevice::nextEventS() const {
-    return busy_ ? busy_until_s_ : std::numeric_limits<double>::infinity();
-}
+double RolandDevice::nextEventS() const { return busy_ ? busy_until_s_ : std::numeric_limits<double>::infinity(); }
 
 void RolandDevice::powerCycle() {
     // The running command stops where it is (taken as its end: the simulator does

@@ -24,7 +24,7 @@ namespace {
 // One thing to send: a re-entry command or a program command.
 struct Item {
     std::string_view bytes;
-    long index = -1;  // program command, -1 for re-entry
+    long index = -1;      // program command, -1 for re-entry
     std::size_t end = 0;  // cumulative bytes sent at its end
 };
 
@@ -135,15 +135,18 @@ class RolandStreamer : public StreamSession {
     void learnBufferSize() {
         writeAll("\x1b.B", o_.write_timeout_s, "ESC.B");
         buffer_size_ = number(answer("ESC.B"), "ESC.B");
-        if (buffer_size_ <= 0) throw JobError("the device reports a receive buffer of " + std::to_string(buffer_size_) + " bytes");
+        if (buffer_size_ <= 0)
+            throw JobError("the device reports a receive buffer of " + std::to_string(buffer_size_) + " bytes");
     }
 
     void goMute() {
         if (!o_.flow_control)
-            throw JobError("the mill does not answer status queries and there is no flow control (--flow none): nothing "
-                           "would keep its buffer from overflowing; use the handshake it has (--flow dtrdsr, rtscts or "
-                           "xonxoff); nothing was sent");
-        spdlog::warn("{}: the mill does not answer status queries: progress is what was sent, not what ran", link_.name());
+            throw JobError(
+                "the mill does not answer status queries and there is no flow control (--flow none): nothing "
+                "would keep its buffer from overflowing; use the handshake it has (--flow dtrdsr, rtscts or "
+                "xonxoff); nothing was sent");
+        spdlog::warn("{}: the mill does not answer status queries: progress is what was sent, not what ran",
+                     link_.name());
         mute_ = true;
         unconfirmed_ = true;
         buffer_size_ = m_.rml_buffer_bytes;
@@ -204,11 +207,13 @@ class RolandStreamer : public StreamSession {
         const bool idle = number(answer("ESC.O"), "ESC.O") == 8;
         const long error = number(answer("ESC.E"), "ESC.E");
         const long free = number(answer("ESC.B"), "ESC.B");
-        if (free < 0 || free > buffer_size_) throw JobError("garbage from the device: ESC.B says " + std::to_string(free) +
-                                                            " bytes free of " + std::to_string(buffer_size_));
+        if (free < 0 || free > buffer_size_)
+            throw JobError("garbage from the device: ESC.B says " + std::to_string(free) + " bytes free of " +
+                           std::to_string(buffer_size_));
         // Without flow control, what may go out before the next answer: what it has room for.
         budget_end_ = std::max(budget_end_, sent_at + static_cast<std::size_t>(free));
-        const std::size_t consumed = sent_at - std::min<std::size_t>(sent_at, static_cast<std::size_t>(buffer_size_ - free));
+        const std::size_t consumed =
+            sent_at - std::min<std::size_t>(sent_at, static_cast<std::size_t>(buffer_size_ - free));
         // Items started: those that end within the consumed bytes.
         // (The ends grow along the items: a binary search, not a scan from the first
         // item at every poll, which made a dry run of the paper's 830 k commands quadratic.)
@@ -218,16 +223,17 @@ class RolandStreamer : public StreamSession {
         if (error != 0) {
             const std::size_t failed = started == 0 ? 0 : started - 1;
             const std::string what = items_.empty() ? std::string("a command")
-                                     : items_[failed].index >= 0 ? describeCommand(p_, static_cast<std::size_t>(items_[failed].index))
-                                                                : "re-entry command '" + std::string(items_[failed].bytes) + "'";
+                                     : items_[failed].index >= 0
+                                         ? describeCommand(p_, static_cast<std::size_t>(items_[failed].index))
+                                         : "re-entry command '" + std::string(items_[failed].bytes) + "'";
             confirm(failed);
             safeStop();
-            throw JobError("the device reported error " + std::to_string(error) + " (" + errorName(error) + ") at " + what +
-                           "; the job is stopped, the tool raised and the spindle off");
+            throw JobError("the device reported error " + std::to_string(error) + " (" + errorName(error) + ") at " +
+                           what + "; the job is stopped, the tool raised and the spindle off");
         }
         std::size_t completed = idle && consumed == sent_at ? started : (started == 0 ? 0 : started - 1);
-        spdlog::trace("poll at {:.3f} s: idle {}, free {}, sent {}, consumed {}, started {}, completed {}", now(), idle, free,
-                      sent_at, consumed, started, completed);
+        spdlog::trace("poll at {:.3f} s: idle {}, free {}, sent {}, consumed {}, started {}, completed {}", now(), idle,
+                      free, sent_at, consumed, started, completed);
         if (completed > confirmed_items_) {
             confirmed_items_ = completed;
             last_progress_s_ = now();
@@ -238,13 +244,20 @@ class RolandStreamer : public StreamSession {
 
     static std::string errorName(long e) {
         switch (e) {
-            case 1: return "a command it does not understand";
-            case 2: return "wrong number of parameters";
-            case 3: return "a parameter out of range";
-            case 13: return "a parameter out of range";
-            case 15: return "framing, parity or overrun: check baud and settings";
-            case 16: return "buffer overflow: the handshake does not match";
-            default: return "see the machine's manual";
+            case 1:
+                return "a command it does not understand";
+            case 2:
+                return "wrong number of parameters";
+            case 3:
+                return "a parameter out of range";
+            case 13:
+                return "a parameter out of range";
+            case 15:
+                return "framing, parity or overrun: check baud and settings";
+            case 16:
+                return "buffer overflow: the handshake does not match";
+            default:
+                return "see the machine's manual";
         }
     }
 
@@ -287,7 +300,8 @@ class RolandStreamer : public StreamSession {
                    " commands; the tool is raised and the spindle off";
         return "aborted by the operator after " + std::to_string(sent_done_) +
                " commands sent; the mill does not answer status queries: it raises the tool and stops the spindle "
-               "once it has run what it holds (up to " + std::to_string(buffer_size_) + " bytes)";
+               "once it has run what it holds (up to " +
+               std::to_string(buffer_size_) + " bytes)";
     }
 
     void loop() override {
@@ -312,8 +326,10 @@ class RolandStreamer : public StreamSession {
                     continue;
                 }
                 // (Past the deadline ESC.K discards the half-sent command with the buffer.)
-                if (mute_) recordSent();
-                else poll();
+                if (mute_)
+                    recordSent();
+                else
+                    poll();
                 safeStop();
                 throw JobError(abortText());
             }
@@ -368,7 +384,8 @@ class RolandStreamer : public StreamSession {
                 if (mute_) continue;
                 if (all_sent && idle_ && confirmed_items_ == items_.size()) break;
             } else if (!wrote) {
-                link_.sleep(Millis(std::max<long>(1, std::min<long>(20, std::lround(1000.0 * (o_.poll_interval_s - (now() - last_poll)))))));
+                link_.sleep(Millis(std::max<long>(
+                    1, std::min<long>(20, std::lround(1000.0 * (o_.poll_interval_s - (now() - last_poll)))))));
             }
             // Progress: what the device holds may take its estimated time, plus the stall allowance.
             if (!paused && confirmed_items_ < items_.size()) {
@@ -413,10 +430,10 @@ class RolandStreamer : public StreamSession {
     std::string rx_;
     std::size_t sent_ = 0;
     long buffer_size_ = 0;
-    std::size_t budget_end_ = 0;       // no flow control: send no further than this before the next ESC.B
+    std::size_t budget_end_ = 0;  // no flow control: send no further than this before the next ESC.B
     std::size_t confirmed_items_ = 0;
     bool idle_ = false;
-    bool mute_ = false;                // the mill answers no status queries
+    bool mute_ = false;  // the mill answers no status queries
     double last_probe_s_ = 0.0;
 };
 

@@ -33,21 +33,30 @@ using PortPtr = std::unique_ptr<sp_port, PortFree>;
 
 sp_parity toSp(Parity p) {
     switch (p) {
-        case Parity::none: return SP_PARITY_NONE;
-        case Parity::odd: return SP_PARITY_ODD;
-        case Parity::even: return SP_PARITY_EVEN;
-        case Parity::mark: return SP_PARITY_MARK;
-        case Parity::space: return SP_PARITY_SPACE;
+        case Parity::none:
+            return SP_PARITY_NONE;
+        case Parity::odd:
+            return SP_PARITY_ODD;
+        case Parity::even:
+            return SP_PARITY_EVEN;
+        case Parity::mark:
+            return SP_PARITY_MARK;
+        case Parity::space:
+            return SP_PARITY_SPACE;
     }
     return SP_PARITY_NONE;
 }
 
 sp_flowcontrol toSp(FlowControl f) {
     switch (f) {
-        case FlowControl::none: return SP_FLOWCONTROL_NONE;
-        case FlowControl::rtscts: return SP_FLOWCONTROL_RTSCTS;
-        case FlowControl::dtrdsr: return SP_FLOWCONTROL_DTRDSR;
-        case FlowControl::xonxoff: return SP_FLOWCONTROL_XONXOFF;
+        case FlowControl::none:
+            return SP_FLOWCONTROL_NONE;
+        case FlowControl::rtscts:
+            return SP_FLOWCONTROL_RTSCTS;
+        case FlowControl::dtrdsr:
+            return SP_FLOWCONTROL_DTRDSR;
+        case FlowControl::xonxoff:
+            return SP_FLOWCONTROL_XONXOFF;
     }
     return SP_FLOWCONTROL_NONE;
 }
@@ -56,21 +65,30 @@ sp_flowcontrol toSp(FlowControl f) {
 
 std::string toString(FlowControl flow) {
     switch (flow) {
-        case FlowControl::none: return "none";
-        case FlowControl::rtscts: return "rtscts";
-        case FlowControl::dtrdsr: return "dtrdsr";
-        case FlowControl::xonxoff: return "xonxoff";
+        case FlowControl::none:
+            return "none";
+        case FlowControl::rtscts:
+            return "rtscts";
+        case FlowControl::dtrdsr:
+            return "dtrdsr";
+        case FlowControl::xonxoff:
+            return "xonxoff";
     }
     return "?";
 }
 
 std::string toString(Parity parity) {
     switch (parity) {
-        case Parity::none: return "none";
-        case Parity::odd: return "odd";
-        case Parity::even: return "even";
-        case Parity::mark: return "mark";
-        case Parity::space: return "space";
+        case Parity::none:
+            return "none";
+        case Parity::odd:
+            return "odd";
+        case Parity::even:
+            return "even";
+        case Parity::mark:
+            return "mark";
+        case Parity::space:
+            return "space";
     }
     return "?";
 }
@@ -88,7 +106,8 @@ Parity parseParity(const std::string& text, const std::string& flag) {
 }
 
 void checkSettings(const SerialSettings& s) {
-    if (s.baud <= 0) throw InputError("--baud must be a positive number of bits per second, got " + std::to_string(s.baud));
+    if (s.baud <= 0)
+        throw InputError("--baud must be a positive number of bits per second, got " + std::to_string(s.baud));
     if (s.data_bits < 5 || s.data_bits > 8)
         throw InputError("--data-bits must be 5, 6, 7 or 8, got " + std::to_string(s.data_bits));
     if (s.stop_bits != 1 && s.stop_bits != 2)
@@ -104,9 +123,15 @@ std::vector<PortInfo> listSerialPorts() {
         info.name = str(sp_get_port_name(*p));
         info.description = str(sp_get_port_description(*p));
         switch (sp_get_port_transport(*p)) {
-            case SP_TRANSPORT_NATIVE: info.transport = "native"; break;
-            case SP_TRANSPORT_USB: info.transport = "usb"; break;
-            case SP_TRANSPORT_BLUETOOTH: info.transport = "bluetooth"; break;
+            case SP_TRANSPORT_NATIVE:
+                info.transport = "native";
+                break;
+            case SP_TRANSPORT_USB:
+                info.transport = "usb";
+                break;
+            case SP_TRANSPORT_BLUETOOTH:
+                info.transport = "bluetooth";
+                break;
         }
         if (sp_get_port_transport(*p) == SP_TRANSPORT_USB) {
             sp_get_port_usb_vid_pid(*p, &info.usb_vid, &info.usb_pid);
@@ -142,7 +167,9 @@ SerialTransport::SerialTransport(const std::string& path, const SerialSettings& 
     }
     auto check = [&](sp_return r, const std::string& what) {
         if (r != SP_OK) {
-            const std::string why = r == SP_ERR_FAIL ? lastError() : r == SP_ERR_SUPP ? "not supported by the port" : "refused";
+            const std::string why = r == SP_ERR_FAIL   ? lastError()
+                                    : r == SP_ERR_SUPP ? "not supported by the port"
+                                                       : "refused";
             sp_close(port.get());
             throw InputError(path + ": cannot set " + what + " (" + why + ")");
         }
@@ -167,8 +194,10 @@ SerialTransport::SerialTransport(const std::string& path, const SerialSettings& 
     if (::tcgetattr(fd, &t) == 0) {
         const bool want = s.flow == FlowControl::rtscts;
         if (((t.c_cflag & CRTSCTS) != 0) != want) {
-            if (want) t.c_cflag |= CRTSCTS;
-            else t.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS);
+            if (want)
+                t.c_cflag |= CRTSCTS;
+            else
+                t.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS);
             if (::tcsetattr(fd, TCSANOW, &t) != 0) check(SP_ERR_FAIL, "flow control " + toString(s.flow));
         }
     }
@@ -195,16 +224,21 @@ SerialSettings SerialTransport::settings() const {
         sp_get_config_stopbits(c, &s.stop_bits);
         sp_parity p = SP_PARITY_NONE;
         sp_get_config_parity(c, &p);
-        s.parity = p == SP_PARITY_ODD ? Parity::odd : p == SP_PARITY_EVEN ? Parity::even
-                 : p == SP_PARITY_MARK ? Parity::mark : p == SP_PARITY_SPACE ? Parity::space : Parity::none;
+        s.parity = p == SP_PARITY_ODD     ? Parity::odd
+                   : p == SP_PARITY_EVEN  ? Parity::even
+                   : p == SP_PARITY_MARK  ? Parity::mark
+                   : p == SP_PARITY_SPACE ? Parity::space
+                                          : Parity::none;
         // The flow control as the kernel has it (DTR/DSR is this transport's own).
         int fd = -1;
         termios t{};
         s.flow = FlowControl::none;
-        if (flow_ == FlowControl::dtrdsr) s.flow = FlowControl::dtrdsr;
+        if (flow_ == FlowControl::dtrdsr)
+            s.flow = FlowControl::dtrdsr;
         else if (sp_get_port_handle(port_, &fd) == SP_OK && ::tcgetattr(fd, &t) == 0)
             s.flow = (t.c_cflag & CRTSCTS) ? FlowControl::rtscts
-                   : (t.c_iflag & IXON)    ? FlowControl::xonxoff : FlowControl::none;
+                     : (t.c_iflag & IXON)  ? FlowControl::xonxoff
+                                           : FlowControl::none;
     }
     sp_free_config(c);
     return s;
@@ -266,7 +300,7 @@ void SerialTransport::sleep(Millis timeout) {
 std::unique_ptr<Transport> openTransport(const std::string& path, const SerialSettings& settings) {
     checkSettings(settings);
     if (isSerialPort(path)) return std::make_unique<SerialTransport>(path, settings);
-    struct stat st{};
+    struct stat st {};
     if (::stat(path.c_str(), &st) != 0) {
         if (errno == EACCES) throw InputError(path + ": permission denied");
         throw InputError(path + ": no such port (see `caustic ports`)");

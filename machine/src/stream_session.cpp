@@ -9,7 +9,8 @@ std::string describeCommand(const postproc::ParsedProgram& p, std::size_t k) {
     if (k >= p.program.commands.size()) return "the end of the program";
     std::string body(postproc::commandBody(p.program, k));
     if (body.size() > 40) body = body.substr(0, 40) + "...";
-    return "command " + std::to_string(k + 1) + " (line " + std::to_string(p.program.commands[k].line) + ": '" + body + "')";
+    return "command " + std::to_string(k + 1) + " (line " + std::to_string(p.program.commands[k].line) + ": '" + body +
+           "')";
 }
 
 StreamSession::StreamSession(const postproc::ParsedProgram& p, Transport& link, const planner::Machine& m,

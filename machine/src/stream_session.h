@@ -47,7 +47,8 @@ class StreamSession {
     void planQueue(const Items& items) {
         queue_s_.assign(items.size() + 1, 0.0);
         for (std::size_t i = 0; i < items.size(); ++i)
-            queue_s_[i + 1] = queue_s_[i] + (items[i].index >= 0 ? times_[static_cast<std::size_t>(items[i].index)] : 60.0);
+            queue_s_[i + 1] =
+                queue_s_[i] + (items[i].index >= 0 ? times_[static_cast<std::size_t>(items[i].index)] : 60.0);
     }
 
     // "N commands confirmed (up to command ...)"; unconfirmed: "N commands sent (up to ...), none confirmed ...".
@@ -78,7 +79,7 @@ class StreamSession {
     double last_progress_s_ = 0.0;  // when the device last took or finished something
     // A mill that answers no status queries: progress is what was sent.
     bool unconfirmed_ = false;
-    std::size_t sent_done_ = 0;     // program commands [0, sent_done_) on the wire
+    std::size_t sent_done_ = 0;  // program commands [0, sent_done_) on the wire
 };
 
 }  // namespace caustic::machine::detail

@@ -29,8 +29,9 @@ std::vector<double> commandTimes(const postproc::ParsedProgram& p, const planner
     return t;
 }
 
-std::vector<std::string> reentryCommands(const postproc::ParsedProgram& p, std::size_t k, const planner::Machine& machine,
-                                         const postproc::ReadOptions& read, const StreamOptions& o) {
+std::vector<std::string> reentryCommands(const postproc::ParsedProgram& p, std::size_t k,
+                                         const planner::Machine& machine, const postproc::ReadOptions& read,
+                                         const StreamOptions& o) {
     // The modal state before command k, and the highest the tip has been.
     postproc::ProgramReader reader(p.program.language, read);
     std::vector<postproc::CanonicalMove> scratch;
@@ -62,7 +63,8 @@ void validate(const StreamOptions& o) {
     seconds(o.reply_timeout_s, "--reply-timeout-s");
     seconds(o.stall_timeout_s, "--stall-timeout-s");
     seconds(o.write_timeout_s, "the write timeout");
-    if (!(o.spinup_s >= 0.0 && o.spinup_s <= 3600.0)) throw InputError("the spin-up dwell must be 0..3600 s, got " + general(o.spinup_s));
+    if (!(o.spinup_s >= 0.0 && o.spinup_s <= 3600.0))
+        throw InputError("the spin-up dwell must be 0..3600 s, got " + general(o.spinup_s));
     if (!(o.plunge_feed_mm_s > 0.0 && std::isfinite(o.plunge_feed_mm_s)))
         throw InputError("the plunge feed must be positive, got " + general(o.plunge_feed_mm_s));
 }
@@ -72,8 +74,8 @@ void checkSpindleOnWhileCutting(const postproc::ParsedProgram& p) {
         if (m.motion != postproc::Motion::Feed || m.spindle_on) continue;
         const double lowest_mm = std::min(m.from_mm.z_mm, m.to_mm.z_mm);
         if (lowest_mm < -1e-9) {
-            throw InputError("send: " + describeCommand(p, m.command) + " cuts below the stock's top (to z = " + fixed(lowest_mm, 3) +
-                             " mm) with the spindle off; nothing was sent");
+            throw InputError("send: " + describeCommand(p, m.command) + " cuts below the stock's top (to z = " +
+                             fixed(lowest_mm, 3) + " mm) with the spindle off; nothing was sent");
         }
     }
 }
@@ -86,7 +88,8 @@ ResumePoint resumePoint(const postproc::ParsedProgram& p, const JournalState& j,
     if (sent <= r.from) return r;
     r.unconfirmed = true;
     auto bytesOf = [&](std::size_t c) {
-        return p.program.commands[c].kind == postproc::CommandKind::Comment ? std::size_t{0} : p.program.bytes(c).size();
+        return p.program.commands[c].kind == postproc::CommandKind::Comment ? std::size_t{0}
+                                                                            : p.program.bytes(c).size();
     };
     // Commands [0, taken) certainly left the mill's buffer (whatever follows them
     // on the wire fills it); the last of them may have been running.

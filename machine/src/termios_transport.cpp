@@ -23,18 +23,30 @@ std::string errnoText(int e) { return std::strerror(e); }
 
 speed_t speedCode(int baud) {
     switch (baud) {
-        case 1200: return B1200;
-        case 2400: return B2400;
-        case 4800: return B4800;
-        case 9600: return B9600;
-        case 19200: return B19200;
-        case 38400: return B38400;
-        case 57600: return B57600;
-        case 115200: return B115200;
-        case 230400: return B230400;
-        case 460800: return B460800;
-        case 921600: return B921600;
-        default: return 0;
+        case 1200:
+            return B1200;
+        case 2400:
+            return B2400;
+        case 4800:
+            return B4800;
+        case 9600:
+            return B9600;
+        case 19200:
+            return B19200;
+        case 38400:
+            return B38400;
+        case 57600:
+            return B57600;
+        case 115200:
+            return B115200;
+        case 230400:
+            return B230400;
+        case 460800:
+            return B460800;
+        case 921600:
+            return B921600;
+        default:
+            return 0;
     }
 }
 
@@ -54,24 +66,42 @@ void applySettings(int fd, const std::string& name, const SerialSettings& s) {
     t.c_cc[VMIN] = 0;
     t.c_cc[VTIME] = 0;
     const speed_t speed = speedCode(s.baud);
-    if (speed == 0) throw InputError(name + ": a terminal opened through termios takes a standard baud rate, got " +
-                                     std::to_string(s.baud));
+    if (speed == 0)
+        throw InputError(name + ": a terminal opened through termios takes a standard baud rate, got " +
+                         std::to_string(s.baud));
     ::cfsetispeed(&t, speed);
     ::cfsetospeed(&t, speed);
     t.c_cflag &= ~static_cast<tcflag_t>(CSIZE | PARENB | PARODD | CMSPAR | CSTOPB | CRTSCTS);
     t.c_cflag |= CLOCAL | CREAD;
     switch (s.data_bits) {
-        case 5: t.c_cflag |= CS5; break;
-        case 6: t.c_cflag |= CS6; break;
-        case 7: t.c_cflag |= CS7; break;
-        default: t.c_cflag |= CS8; break;
+        case 5:
+            t.c_cflag |= CS5;
+            break;
+        case 6:
+            t.c_cflag |= CS6;
+            break;
+        case 7:
+            t.c_cflag |= CS7;
+            break;
+        default:
+            t.c_cflag |= CS8;
+            break;
     }
     switch (s.parity) {
-        case Parity::none: break;
-        case Parity::odd: t.c_cflag |= PARENB | PARODD; break;
-        case Parity::even: t.c_cflag |= PARENB; break;
-        case Parity::mark: t.c_cflag |= PARENB | PARODD | CMSPAR; break;
-        case Parity::space: t.c_cflag |= PARENB | CMSPAR; break;
+        case Parity::none:
+            break;
+        case Parity::odd:
+            t.c_cflag |= PARENB | PARODD;
+            break;
+        case Parity::even:
+            t.c_cflag |= PARENB;
+            break;
+        case Parity::mark:
+            t.c_cflag |= PARENB | PARODD | CMSPAR;
+            break;
+        case Parity::space:
+            t.c_cflag |= PARENB | CMSPAR;
+            break;
     }
     if (s.stop_bits == 2) t.c_cflag |= CSTOPB;
     // XON/XOFF in user space (see the header); RTS/CTS by the kernel. DTR/DSR
@@ -159,9 +189,12 @@ bool TermiosTransport::fill(Millis timeout) {
     }
     for (ssize_t k = 0; k < n; ++k) {
         const char c = chunk[k];
-        if (flow_ == FlowControl::xonxoff && c == kXoff) xoff_ = true;
-        else if (flow_ == FlowControl::xonxoff && c == kXon) xoff_ = false;
-        else pending_.push_back(c);
+        if (flow_ == FlowControl::xonxoff && c == kXoff)
+            xoff_ = true;
+        else if (flow_ == FlowControl::xonxoff && c == kXon)
+            xoff_ = false;
+        else
+            pending_.push_back(c);
     }
     return true;
 }
@@ -169,10 +202,10 @@ bool TermiosTransport::fill(Millis timeout) {
 bool TermiosTransport::clearToSend() {
     if (fd_ < 0) return false;
     switch (flow_) {
-        case FlowControl::none: return true;
+        case FlowControl::none:
+            return true;
         case FlowControl::xonxoff:
-            while (fill(Millis(0))) {
-            }
+            while (fill(Millis(0))) {}
             return !xoff_;
         case FlowControl::rtscts:
         case FlowControl::dtrdsr: {
@@ -200,8 +233,7 @@ std::size_t TermiosTransport::write(std::string_view bytes, Millis timeout) {
     std::size_t written = 0;
     while (written < bytes.size()) {
         if (flow_ == FlowControl::xonxoff) {
-            while (fill(Millis(0))) {
-            }
+            while (fill(Millis(0))) {}
             // An RML-1 escape (ESC '.' letter) is a query the device takes on arrival: it goes past XOFF.
             if (xoff_ && !(bytes[written] == 0x1b || (written > 0 && bytes[written - 1] == 0x1b) ||
                            (written > 1 && bytes[written - 2] == 0x1b))) {

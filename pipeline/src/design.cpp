@@ -18,7 +18,8 @@ namespace caustic::pipeline {
 namespace {
 
 // A reused mixture must have been made for this picture, width and grid.
-void checkMixture(const GaussianMixture& m, const std::filesystem::path& file, const Target& target, const DesignJob& job) {
+void checkMixture(const GaussianMixture& m, const std::filesystem::path& file, const Target& target,
+                  const DesignJob& job) {
     const bool reflective = job.assembly.optics.reflective;
     if (m.mirrored_for_mirror != reflective)
         throw InputError(file.string() + (reflective ? ": was made for a lens, not a mirror (its picture is not "
@@ -148,8 +149,16 @@ Image wallDisplay(const Image& linear, const Image& reference, bool reflective) 
 DesignOutcome design(const DesignJob& job, const DesignInputs& inputs, const ProgressSink& progress) {
     // The picture is what someone facing the wall should see; a mirror's is laid mirrored (target.h).
     const bool reflective = job.assembly.optics.reflective;
-    DesignOutcome o{job, inputs, makeTarget(wallFromViewer(loadLuminance(inputs.image, targetImageOptions()), reflective), job.decompose.width_mm),
-                    {}, {}, {}, {}, {}, {}};
+    DesignOutcome o{job,
+                    inputs,
+                    makeTarget(wallFromViewer(loadLuminance(inputs.image, targetImageOptions()), reflective),
+                               job.decompose.width_mm),
+                    {},
+                    {},
+                    {},
+                    {},
+                    {},
+                    {}};
     const Target& target = o.target;
     if (inputs.mixture) {
         o.decomposition.mixture = readMixture(*inputs.mixture);
@@ -169,10 +178,11 @@ DesignOutcome design(const DesignJob& job, const DesignInputs& inputs, const Pro
     o.assembly = assembleLens(o.decomposition.mixture, job.assembly, progress.callback());
     progress.done();
     const Assembly& a = o.assembly;
-    spdlog::info("assembled {} x {} patches of {} mm in {:.2f} s (assignment {:.2f} s, annealing {:.2f} s, "
-                 "patches {:.2f} s): depth {:.3f} mm, steepest slope {:.3f}",
-                 a.grid.cols, a.grid.rows, job.assembly.patch_mm, a.timings.total_s, a.timings.assignment_s,
-                 a.timings.anneal_s, a.timings.patches_s, a.depth_range_mm, a.steepest_slope);
+    spdlog::info(
+        "assembled {} x {} patches of {} mm in {:.2f} s (assignment {:.2f} s, annealing {:.2f} s, "
+        "patches {:.2f} s): depth {:.3f} mm, steepest slope {:.3f}",
+        a.grid.cols, a.grid.rows, job.assembly.patch_mm, a.timings.total_s, a.timings.assignment_s, a.timings.anneal_s,
+        a.timings.patches_s, a.depth_range_mm, a.steepest_slope);
 
     o.trace_options = traceOptions(job, target);
     validate(a.surface, o.trace_options);
@@ -203,11 +213,13 @@ MeshReport writeDesignFiles(const std::filesystem::path& out, const DesignOutcom
     writeJson(out / "metrics.json", metricsJson(o, mesh));
 
     const DesignMetrics& m = o.metrics;
-    spdlog::info("mixture vs target: PSNR {:.2f} dB, SSIM {:.4f}", m.mixture_vs_target.psnr_db, m.mixture_vs_target.ssim);
-    spdlog::info("caustic vs target: PSNR {:.2f} dB, SSIM {:.4f}; caustic vs mixture: SSIM {:.4f}; {:.2f}% of the light "
-                 "inside the target",
-                 m.caustic_vs_target.psnr_db, m.caustic_vs_target.ssim, m.caustic_vs_mixture.ssim,
-                 100.0 * m.caustic_flux_inside_fraction);
+    spdlog::info("mixture vs target: PSNR {:.2f} dB, SSIM {:.4f}", m.mixture_vs_target.psnr_db,
+                 m.mixture_vs_target.ssim);
+    spdlog::info(
+        "caustic vs target: PSNR {:.2f} dB, SSIM {:.4f}; caustic vs mixture: SSIM {:.4f}; {:.2f}% of the light "
+        "inside the target",
+        m.caustic_vs_target.psnr_db, m.caustic_vs_target.ssim, m.caustic_vs_mixture.ssim,
+        100.0 * m.caustic_flux_inside_fraction);
     spdlog::info("mesh: {} triangles on a {} mm grid, at most {:.4f} mm from the surface", mesh.triangles,
                  o.job.mesh_grid_mm, mesh.max_deviation_mm);
     spdlog::info("wrote {}", out.string());

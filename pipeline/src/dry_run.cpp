@@ -44,14 +44,16 @@ DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Mach
     read.machine = m;
     const int nx = static_cast<int>(std::ceil(stock.size_x_mm / pixel_mm - 1e-9));
     const int ny = static_cast<int>(std::ceil(stock.size_y_mm / pixel_mm - 1e-9));
-    if (static_cast<double>(nx) * ny > 4e8) throw InputError("--pixel-mm " + std::to_string(pixel_mm) + " makes too many pixels");
+    if (static_cast<double>(nx) * ny > 4e8)
+        throw InputError("--pixel-mm " + std::to_string(pixel_mm) + " makes too many pixels");
 
     const std::unique_ptr<machine::Device> device = simulatedMill(program.program.language, m, stock, read);
     machine::SimulatedLink link(*device, planner::linkBytesPerSecond(m));
     machine::StreamOptions o;
     o.progress = [&](const machine::StreamProgress& p) {
-        progress.report("dry-run", p.total ? double(p.done) / p.total : 1.0,
-                        std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s) + " (machine)");
+        progress.report(
+            "dry-run", p.total ? double(p.done) / p.total : 1.0,
+            std::to_string(p.done) + "/" + std::to_string(p.total) + " done, ETA " + hms(p.eta_s) + " (machine)");
     };
     const machine::StreamResult r = machine::streamProgram(program, link, m, read, o);
     progress.done();
@@ -59,7 +61,8 @@ DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Mach
 
     DryRunOutcome out;
     const planner::Heightmap uncut(nx, ny, pixel_mm, 0.0, 0.0, 0.0);
-    if (from && !from->sameGrid(uncut)) throw std::logic_error("dryRun: the earlier program's stock is on another grid");
+    if (from && !from->sameGrid(uncut))
+        throw std::logic_error("dryRun: the earlier program's stock is on another grid");
     const planner::Heightmap& start = from ? *from : uncut;
     out.milled = machine::milledStock(start, device->moves(), tool);
     out.moves = device->moves();

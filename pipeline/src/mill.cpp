@@ -50,10 +50,11 @@ void writePostedProgram(const std::filesystem::path& path, const PostedProgram& 
     const postproc::ProgramEstimate& e = posted.estimate;
     postproc::writeProgramFiles(path, program);
     const auto& q = program.quantisation;
-    spdlog::info("wrote {}: {} bytes, {} commands; {} points rounded (XY within {:.4f} mm, heights raised by at most "
-                 "{:.4f} mm, {:.4f} on average), {} merged",
-                 path.string(), program.text.size(), program.commands.size(), q.points, q.max_xy_error_mm,
-                 q.max_z_raise_mm, q.mean_z_raise_mm, q.merged_points);
+    spdlog::info(
+        "wrote {}: {} bytes, {} commands; {} points rounded (XY within {:.4f} mm, heights raised by at most "
+        "{:.4f} mm, {:.4f} on average), {} merged",
+        path.string(), program.text.size(), program.commands.size(), q.points, q.max_xy_error_mm, q.max_z_raise_mm,
+        q.mean_z_raise_mm, q.merged_points);
     for (std::size_t k = 0; k < program.passes.size(); ++k) {
         const auto& p = e.passes[k];
         spdlog::info("pass '{}': {}, {:.1f} m cut, needs {:.0f} B/s (peak {:.0f}) of the link's {:.0f}", p.name,

@@ -10,8 +10,8 @@
 #include "caustic/core/io/image_io.h"
 #include "caustic/core/util/error.h"
 #include "caustic/planner/removal.h"
-#include "caustic/postproc/dialect.h"
 #include "caustic/planner/toolpath_io.h"
+#include "caustic/postproc/dialect.h"
 
 namespace caustic::pipeline {
 namespace {
@@ -80,8 +80,7 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
         planner::Toolpath one = plan.toolpath;
         one.passes = {pass};
         planner::writeToolpath(output / (pass.name + ".ctp"), one);
-        const planner::Heightmap shown =
-            o.simulate ? plan.milled[k] : planner::tipHeights(plan.part, pass, at);
+        const planner::Heightmap shown = o.simulate ? plan.milled[k] : planner::tipHeights(plan.part, pass, at);
         writePngGrey8(output / (pass.name + ".png"), preview(shown, lo, hi));
         nlohmann::json j = passJson(pass, plan.estimate.passes[k], machine);
         if (o.simulate) {
@@ -101,7 +100,9 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
     out["surface"] = surface_name;
     out["machine"] = machine.name;
     out["tool"] = {{"name", tool.name},
-                   {"shape", tool.shape == planner::CutterShape::Cone ? "cone" : tool.shape == planner::CutterShape::FlatEnd ? "flat" : "ball"},
+                   {"shape", tool.shape == planner::CutterShape::Cone      ? "cone"
+                             : tool.shape == planner::CutterShape::FlatEnd ? "flat"
+                                                                           : "ball"},
                    {"tip_diameter_mm", tool.tip_diameter_mm},
                    {"shank_diameter_mm", tool.shank_diameter_mm}};
     if (tool.shape == planner::CutterShape::Cone) out["tool"]["cone_angle_deg"] = tool.cone_angle_rad * 180.0 / M_PI;
@@ -119,9 +120,13 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
                         {"floor_z_mm", plan.placement.floor_z_mm},
                         {"width_mm", plan.placement.width_mm},
                         {"height_mm", plan.placement.height_mm},
-                        {"frame", "machine: work origin at the stock's lower-left corner on its top face; "
-                                  "machineFromOptics = half-turn about X (y mirrored)"}};
-    out["settings"] = {{"axis", std::string(1, o.axis)}, {"zigzag", o.zigzag}, {"tolerance_mm", o.tolerance_mm}, {"margin_mm", o.margin_mm},
+                        {"frame",
+                         "machine: work origin at the stock's lower-left corner on its top face; "
+                         "machineFromOptics = half-turn about X (y mirrored)"}};
+    out["settings"] = {{"axis", std::string(1, o.axis)},
+                       {"zigzag", o.zigzag},
+                       {"tolerance_mm", o.tolerance_mm},
+                       {"margin_mm", o.margin_mm},
                        {"pixel_mm", surface_pixel_mm}};
     out["toolpaths"] = nlohmann::json::array();
     for (const auto& p : plan.toolpath.passes) out["toolpaths"].push_back(p.name + ".ctp");
@@ -138,17 +143,14 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
     if (plan.touch_off_mm)
         out["touch_off_mm"] = {plan.touch_off_mm->x_mm, plan.touch_off_mm->y_mm, plan.touch_off_mm->z_mm};
     out["max_slope_across_lines"] = plan.max_slope;
-    out["timing_s"] = {{"compensate", plan.timings.compensate_s},
-                       {"rough", plan.timings.rough_s},
-                       {"draft", plan.timings.draft_s},
-                       {"fine", plan.timings.fine_s},
-                       {"estimate", plan.timings.estimate_s},
-                       {"simulate", plan.timings.simulate_s}};
+    out["timing_s"] = {{"compensate", plan.timings.compensate_s}, {"rough", plan.timings.rough_s},
+                       {"draft", plan.timings.draft_s},           {"fine", plan.timings.fine_s},
+                       {"estimate", plan.timings.estimate_s},     {"simulate", plan.timings.simulate_s}};
     writeFileAtomically(output / "plan.json", out.dump(2) + "\n");
     for (std::size_t k = 0; k < plan.toolpath.passes.size(); ++k) {
         const planner::PassEstimate& e = plan.estimate.passes[k];
-        spdlog::info("{}: {} moves, {:.1f} m cut, {:.2f} h, needs {:.0f} B/s (peak {:.0f}) of {:.0f}{}", e.name, e.moves,
-                     e.cut_mm / 1000.0, e.time_s / 3600.0, e.link_bytes_s, e.peak_link_bytes_s,
+        spdlog::info("{}: {} moves, {:.1f} m cut, {:.2f} h, needs {:.0f} B/s (peak {:.0f}) of {:.0f}{}", e.name,
+                     e.moves, e.cut_mm / 1000.0, e.time_s / 3600.0, e.link_bytes_s, e.peak_link_bytes_s,
                      planner::linkBytesPerSecond(machine),
                      o.simulate ? fmt::format(", gouge {:.2e} mm, residual max {:.4f} mm", plan.figures[k].max_gouge_mm,
                                               plan.figures[k].max_residual_mm)
@@ -170,7 +172,8 @@ planner::Toolpath readPlanToolpath(const std::filesystem::path& dir) {
             for (auto& p : t.passes) out.passes.push_back(std::move(p));
         }
     }
-    if (!any) throw InputError(dir.string() + ": no rough.ctp, rest.ctp, draft.ctp or fine.ctp (not a plan directory?)");
+    if (!any)
+        throw InputError(dir.string() + ": no rough.ctp, rest.ctp, draft.ctp or fine.ctp (not a plan directory?)");
     return out;
 }
 

@@ -9,8 +9,8 @@
 
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/io/image_io.h"
-#include "caustic/core/lens/target.h"
 #include "caustic/core/io/pfm.h"
+#include "caustic/core/lens/target.h"
 #include "caustic/core/simulation/photon_tracer.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
@@ -31,7 +31,6 @@ namespace fs = std::filesystem;
 constexpr double kFocusFactors[] = {0.8, 0.9, 1.0, 1.1, 1.2};
 // Standard cast PMMA block thicknesses (mm).
 constexpr double kStockThicknessesMm[] = {10, 12, 15, 20, 25, 30, 40};
-
 
 struct Run {
     RunOutcome& out;
@@ -63,20 +62,22 @@ void chooseStock(Run& r) {
     if (t_max > o.stock.thickness_mm) {
         planner::Stock& stock = o.stock;
         const double thick = standardStockThicknessMm(t_max);
-        r.warn(fmt::format("Deeper than the stock: the lens is {:.2f} mm thick ({:.2f} mm of relief on {:.2f} mm of base), "
-                           "more than the {:.0f} mm of the stock '{}'. It is planned, posted and dry-run on a {:.0f} mm "
-                           "block of the same {:.0f} x {:.0f} mm footprint instead: mount that block (stock.toml).",
-                           t_max, a.depth_range_mm, surface.base_thickness_mm, stock.thickness_mm, stock.name, thick,
-                           stock.size_x_mm, stock.size_y_mm));
+        r.warn(fmt::format(
+            "Deeper than the stock: the lens is {:.2f} mm thick ({:.2f} mm of relief on {:.2f} mm of base), "
+            "more than the {:.0f} mm of the stock '{}'. It is planned, posted and dry-run on a {:.0f} mm "
+            "block of the same {:.0f} x {:.0f} mm footprint instead: mount that block (stock.toml).",
+            t_max, a.depth_range_mm, surface.base_thickness_mm, stock.thickness_mm, stock.name, thick, stock.size_x_mm,
+            stock.size_y_mm));
         stock.thickness_mm = thick;
         stock.name = fmt::format("PMMA {:.0f} x {:.0f} x {:.0f}", stock.size_x_mm, stock.size_y_mm, thick);
         planner::validate(stock, machine, "the thicker block");
         o.stock_thickened = true;
     }
     if (a.depth_range_mm < kTooFlatSteps * machine.resolution_mm)
-        r.warn(fmt::format("Too flat to mill: the relief is {:.3f} mm deep, under {:.0f} of the machine's {:.2f} mm steps; "
-                           "the mill's quantisation will dominate the optics.",
-                           a.depth_range_mm, kTooFlatSteps, machine.resolution_mm));
+        r.warn(fmt::format(
+            "Too flat to mill: the relief is {:.3f} mm deep, under {:.0f} of the machine's {:.2f} mm steps; "
+            "the mill's quantisation will dominate the optics.",
+            a.depth_range_mm, kTooFlatSteps, machine.resolution_mm));
 }
 
 // ---- 2. Plan: the part centred in the stock on the dry run's grid.
@@ -119,17 +120,18 @@ void estimateStage(Run& r) {
                         estimateJson("job.nc", postproc::Language::Gcode, gcode.parsed, gcode.estimate).dump(2) + "\n");
     for (const auto& p : rml.estimate.passes)
         if (!p.link_keeps_up)
-            r.warn(fmt::format("Link too slow: pass '{}' needs {:.0f} B/s at its peak, the link carries {:.0f} B/s; the "
-                               "mill waits for the cable ({} instead of {}).",
-                               p.name, p.peak_link_bytes_s, rml.estimate.link_capacity_bytes_s,
-                               hms(p.link_limited_time_s), hms(p.time_s)));
+            r.warn(
+                fmt::format("Link too slow: pass '{}' needs {:.0f} B/s at its peak, the link carries {:.0f} B/s; the "
+                            "mill waits for the cable ({} instead of {}).",
+                            p.name, p.peak_link_bytes_s, rml.estimate.link_capacity_bytes_s, hms(p.link_limited_time_s),
+                            hms(p.time_s)));
 }
 
 // ---- 5. Dry-run the RML-1 program on the simulated mill.
 void dryRunStage(Run& r) {
     RunOutcome& o = r.out;
-    o.dry_run = dryRun(o.mill.rml.parsed, o.job.machine, o.job.tool, o.stock, o.job.design.mill.dry_run_pixel_mm,
-                       r.progress);
+    o.dry_run =
+        dryRun(o.mill.rml.parsed, o.job.machine, o.job.tool, o.stock, o.job.design.mill.dry_run_pixel_mm, r.progress);
     FloatMap map;
     map.width = o.dry_run.milled.nx;
     map.height = o.dry_run.milled.ny;
@@ -168,7 +170,8 @@ void sourceStage(Run& r) {
     o.under_source = traceUnderSource(surface, o.milled, o.design.trace_options, o.job.design.source_deg, target,
                                       r.progress.callback());
     r.progress.done();
-    writePngGrey8(r.dir / "report" / "source-caustic.png", wallDisplay(o.under_source.designed, target, surface.reflective));
+    writePngGrey8(r.dir / "report" / "source-caustic.png",
+                  wallDisplay(o.under_source.designed, target, surface.reflective));
     writePngGrey8(r.dir / "report" / "source-milled-caustic.png",
                   wallDisplay(o.under_source.milled, target, surface.reflective));
 }
@@ -182,7 +185,8 @@ void focusStage(Run& r) {
         TraceOptions t = o.design.trace_options;
         t.distance_mm = f * o.job.design.assembly.optics.distance_mm;
         const TraceResult trace = tracePhotons(surface, t, r.progress.callback());
-        FocusPoint p{f, t.distance_mm, compareToTarget(target, trace.irradiance), fmt::format("report/focus-{:.1f}.png", f)};
+        FocusPoint p{f, t.distance_mm, compareToTarget(target, trace.irradiance),
+                     fmt::format("report/focus-{:.1f}.png", f)};
         writePngGrey8(r.dir / p.picture, wallDisplay(trace.irradiance, target, surface.reflective));
         o.focus.push_back(p);
     }
@@ -211,9 +215,10 @@ void reportStage(Run& r, const StepClock& clock) {
     RunOutcome& o = r.out;
     writeRunPictures(r.dir, o);
     if (o.stock_thickened)
-        writeFileAtomically(r.dir / "stock.toml",
-                            stockToml(o.stock, "Thicker than the job's stock '" + o.job.stock.name + "', which the lens (" +
-                                                   fixed(o.thickness_max_mm, 2) + " mm) does not fit."));
+        writeFileAtomically(
+            r.dir / "stock.toml",
+            stockToml(o.stock, "Thicker than the job's stock '" + o.job.stock.name + "', which the lens (" +
+                                   fixed(o.thickness_max_mm, 2) + " mm) does not fit."));
     o.tip_table_mm = tipBoxOnTable(o.mill.plan.toolpath, o.stock);
     o.steps = clock.steps();
     o.seconds = clock.elapsedS();
@@ -317,7 +322,8 @@ nlohmann::json runJson(const RunOutcome& o) {
                                      {"milled_vs_target", comparisonJson(u.milled_vs_target)}};
     nlohmann::json fj = nlohmann::json::array();
     for (const FocusPoint& f : o.focus)
-        fj.push_back({{"factor", f.factor}, {"distance_mm", f.distance_mm}, {"ssim", f.vs_target.ssim}, {"file", f.picture}});
+        fj.push_back(
+            {{"factor", f.factor}, {"distance_mm", f.distance_mm}, {"ssim", f.vs_target.ssim}, {"file", f.picture}});
     rj["focus"] = fj;
     rj["estimate_s"] = {{"planner", o.mill.plan.estimate.time_s},
                         {"rml", o.mill.rml.estimate.time_s},
@@ -326,7 +332,8 @@ nlohmann::json runJson(const RunOutcome& o) {
                         {"dry_run_simulated", o.dry_run.simulated_time_s}};
     rj["dry_run_pixel_mm"] = job.design.mill.dry_run_pixel_mm;
     nlohmann::json steps = nlohmann::json::array();
-    for (const StepTime& s : o.steps) steps.push_back({{"step", s.name}, {"seconds", s.seconds}, {"peak_rss_mb", s.peak_rss_mb}});
+    for (const StepTime& s : o.steps)
+        steps.push_back({{"step", s.name}, {"seconds", s.seconds}, {"peak_rss_mb", s.peak_rss_mb}});
     rj["steps"] = steps;
     rj["seconds"] = o.seconds;
     rj["peak_rss_mb"] = peakRssMb();

@@ -89,7 +89,8 @@ void writeRunPictures(const std::filesystem::path& dir, const RunOutcome& o) {
 
 std::string stockToml(const planner::Stock& s, const std::string& why) {
     return fmt::format(
-        "# The block `caustic run` milled this lens from. {}\n\n[stock]\nname = {}\nmaterial = \"PMMA\"             # for "
+        "# The block `caustic run` milled this lens from. {}\n\n[stock]\nname = {}\nmaterial = \"PMMA\"             # "
+        "for "
         "people\nsize_x_mm = {}             # extent along the machine's X (mm)\nsize_y_mm = {}             # extent "
         "along the machine's Y (mm)\nthickness_mm = {}          # table to top face (mm)\ntable_x_mm = {}            # "
         "the stock's lower-left corner on the table, machine X (mm)\ntable_y_mm = {}            # the stock's "

@@ -26,8 +26,9 @@ HtmlSection decompositionSection(const RunOutcome& o) {
     const std::size_t kernels = d.decomposition.mixture.gaussians.size();
     HtmlSection s{"decomposition", "Target and mixture", {}};
     s.blocks.push_back(HtmlFigures{{
-        {"report/target.png", fmt::format("The target: {} x {} pixels, {:.1f} x {:.1f} mm on the wall.",
-                                          d.target.image.width, d.target.image.height, d.target.width_mm, d.target.height_mm),
+        {"report/target.png",
+         fmt::format("The target: {} x {} pixels, {:.1f} x {:.1f} mm on the wall.", d.target.image.width,
+                     d.target.image.height, d.target.width_mm, d.target.height_mm),
          kWallPx},
         {"design/mixture-ellipses.png", fmt::format("The {} kernels at one standard deviation.", kernels), kWallPx},
         {"design/mixture-render.png",
@@ -52,7 +53,8 @@ HtmlSection surfaceSection(const RunOutcome& o) {
     const Surface& surface = a.surface;
     HtmlSection s{"surface", "The surface", {}};
     s.blocks.push_back(HtmlFigures{{
-        {"report/relief.png", "The milled face as a shaded relief (light from the upper left), optics frame, +y up.", 400},
+        {"report/relief.png", "The milled face as a shaded relief (light from the upper left), optics frame, +y up.",
+         400},
         {"report/heightmap.png",
          fmt::format("Glass thickness T: {:.2f} to {:.2f} mm.", o.thickness_min_mm, o.thickness_max_mm), 400},
         {"report/heightmap-scale.svg", "T (mm)", 0},
@@ -97,9 +99,11 @@ HtmlSection focusSection(const RunOutcome& o) {
     HtmlFigures strip;
     for (const FocusPoint& f : o.focus)
         strip.images.push_back(
-            {f.picture, fmt::format("{:.1f} D = {:.0f} mm: SSIM {:.3f}", f.factor, f.distance_mm, f.vs_target.ssim), 220});
+            {f.picture, fmt::format("{:.1f} D = {:.0f} mm: SSIM {:.3f}", f.factor, f.distance_mm, f.vs_target.ssim),
+             220});
     s.blocks.push_back(strip);
-    s.blocks.push_back(HtmlFigures{{{"report/focus.svg", "Agreement with the target against the wall's distance.", 0}}});
+    s.blocks.push_back(
+        HtmlFigures{{{"report/focus.svg", "Agreement with the target against the wall's distance.", 0}}});
     return s;
 }
 
@@ -110,10 +114,13 @@ HtmlSection metricsSection(const RunOutcome& o) {
     HtmlSection s{"metrics", "Metrics", {}};
     HtmlTable t{{"quantity", "value"}, {}};
     auto row = [&](std::string k, std::string v) { t.rows.push_back({{std::move(k), std::move(v)}}); };
-    row("mixture vs target: PSNR / SSIM", psnrText(m.mixture_vs_target.psnr_db) + " / " + fixed(m.mixture_vs_target.ssim, 3));
-    row("caustic vs target: PSNR / SSIM", psnrText(m.caustic_vs_target.psnr_db) + " / " + fixed(m.caustic_vs_target.ssim, 3));
+    row("mixture vs target: PSNR / SSIM",
+        psnrText(m.mixture_vs_target.psnr_db) + " / " + fixed(m.mixture_vs_target.ssim, 3));
+    row("caustic vs target: PSNR / SSIM",
+        psnrText(m.caustic_vs_target.psnr_db) + " / " + fixed(m.caustic_vs_target.ssim, 3));
     row("caustic vs mixture: SSIM", fixed(m.caustic_vs_mixture.ssim, 3));
-    row("as milled vs target: PSNR / SSIM", psnrText(o.milled_vs_target.psnr_db) + " / " + fixed(o.milled_vs_target.ssim, 3));
+    row("as milled vs target: PSNR / SSIM",
+        psnrText(o.milled_vs_target.psnr_db) + " / " + fixed(o.milled_vs_target.ssim, 3));
     row("as milled vs ideal caustic: SSIM", fixed(o.milled_vs_ideal.ssim, 3));
     const SourceWalls& u = o.under_source;
     const std::string light = sourceLabel(u.source_deg);
@@ -127,7 +134,8 @@ HtmlSection metricsSection(const RunOutcome& o) {
     row("thickness", fixed(o.thickness_min_mm, 2) + " to " + fixed(o.thickness_max_mm, 2) + " mm");
     row("steepest slope", fixed(a.steepest_slope, 3));
     row("border step after levelling (RMS)", fixed(a.border_step_mm, 4) + " mm");
-    row("mesh: triangles, largest gap", std::to_string(o.mesh.triangles) + ", " + fixed(o.mesh.max_deviation_mm, 4) + " mm");
+    row("mesh: triangles, largest gap",
+        std::to_string(o.mesh.triangles) + ", " + fixed(o.mesh.max_deviation_mm, 4) + " mm");
     row("photons per picture", std::to_string(m.photons));
     for (std::size_t k = 0; k < plan.figures.size(); ++k)
         row("simulated " + plan.toolpath.passes[k].name + " pass: gouge / residual max",
@@ -154,33 +162,33 @@ HtmlSection toolpathSection(const RunOutcome& o) {
                                            o.job.design.mill.dry_run_pixel_mm),
                                360});
     s.blocks.push_back(previews);
-    HtmlTable t{{"pass", "moves", "cut (m)", "planner estimate", "RML-1 program", "G-code program", "with the link (RML-1)"},
-                {}};
+    HtmlTable t{
+        {"pass", "moves", "cut (m)", "planner estimate", "RML-1 program", "G-code program", "with the link (RML-1)"},
+        {}};
     for (std::size_t k = 0; k < plan.estimate.passes.size() && k < re_all.passes.size(); ++k) {
         const auto& pe = plan.estimate.passes[k];
         const auto& re = re_all.passes[k];
         const double ge = k < ge_all.passes.size() ? ge_all.passes[k].time_s : std::nan("");
-        t.rows.push_back({{pe.name, std::to_string(re.moves), fixed(re.cut_mm / 1000.0, 1), hms(pe.time_s), hms(re.time_s),
-                           hms(ge), hms(re.link_limited_time_s)}});
+        t.rows.push_back({{pe.name, std::to_string(re.moves), fixed(re.cut_mm / 1000.0, 1), hms(pe.time_s),
+                           hms(re.time_s), hms(ge), hms(re.link_limited_time_s)}});
     }
     t.rows.push_back({{"total", "", fixed(re_all.cut_mm / 1000.0, 1), hms(plan.estimate.time_s), hms(re_all.time_s),
                        hms(ge_all.time_s), hms(re_all.link_limited_time_s)}});
-    s.blocks.push_back(HtmlParagraph{
-        fmt::format("Time per pass (h:mm:ss). The trapezoidal model uses the machine file's acceleration ({} mm/s^2) "
-                    "and junction deviation ({} mm), unverified for the {}. The dry run on the simulated mill took "
-                    "{} of simulated time (link and machine).",
-                    machine.acceleration_mm_s2, machine.junction_deviation_mm, machine.name,
-                    hms(o.dry_run.simulated_time_s))});
+    s.blocks.push_back(HtmlParagraph{fmt::format(
+        "Time per pass (h:mm:ss). The trapezoidal model uses the machine file's acceleration ({} mm/s^2) "
+        "and junction deviation ({} mm), unverified for the {}. The dry run on the simulated mill took "
+        "{} of simulated time (link and machine).",
+        machine.acceleration_mm_s2, machine.junction_deviation_mm, machine.name, hms(o.dry_run.simulated_time_s))});
     s.blocks.push_back(t);
-    HtmlTable link{{"pass", "bytes", "needs on average (B/s)", "needs at its peak (B/s)", "the link carries (B/s)",
-                    "keeps up"},
-                   {}};
+    HtmlTable link{
+        {"pass", "bytes", "needs on average (B/s)", "needs at its peak (B/s)", "the link carries (B/s)", "keeps up"},
+        {}};
     for (const auto& p : re_all.passes)
         link.rows.push_back({{p.name, fixed(p.bytes, 0), fixed(p.link_bytes_s, 0), fixed(p.peak_link_bytes_s, 0),
                               fixed(re_all.link_capacity_bytes_s, 0), p.link_keeps_up ? "yes" : "NO"},
                              !p.link_keeps_up});
-    s.blocks.push_back(HtmlParagraph{fmt::format("The link-rate check of job.rml at {} baud, {} bits a byte:",
-                                                 machine.baud_rate, machine.frame_bits)});
+    s.blocks.push_back(HtmlParagraph{fmt::format(
+        "The link-rate check of job.rml at {} baud, {} bits a byte:", machine.baud_rate, machine.frame_bits)});
     s.blocks.push_back(link);
     s.blocks.push_back(HtmlParagraph{fmt::format(
         "Programs: job.rml (RML-1, {} bytes, {} commands) and job.nc (G-code, {} bytes, {} commands), each with its "
@@ -212,10 +220,11 @@ std::vector<RunCheck> runChecks(const RunOutcome& o) {
     const auto& figures = o.mill.plan.figures;
     std::vector<RunCheck> checks;
     checks.push_back({"lens fits the stock", !o.stock_thickened,
-                      o.stock_thickened ? fmt::format("NO: {:.2f} mm in the job's {:.0f} mm stock; planned on {:.0f} mm "
-                                                      "(stock.toml)",
-                                                      o.thickness_max_mm, o.job.stock.thickness_mm, o.stock.thickness_mm)
-                                        : fmt::format("yes: {:.2f} mm in {:.0f} mm", o.thickness_max_mm, o.stock.thickness_mm)});
+                      o.stock_thickened
+                          ? fmt::format("NO: {:.2f} mm in the job's {:.0f} mm stock; planned on {:.0f} mm "
+                                        "(stock.toml)",
+                                        o.thickness_max_mm, o.job.stock.thickness_mm, o.stock.thickness_mm)
+                          : fmt::format("yes: {:.2f} mm in {:.0f} mm", o.thickness_max_mm, o.stock.thickness_mm)});
     const bool deep = !(depth < kTooFlatSteps * machine.resolution_mm);
     checks.push_back({"deep enough to mill", deep,
                       fmt::format("{}: {:.3f} mm of relief, {:.0f} steps of {} mm", deep ? "yes" : "NO", depth,
@@ -227,8 +236,8 @@ std::vector<RunCheck> runChecks(const RunOutcome& o) {
     const bool no_gouge = figures.empty() || figures.back().max_gouge_mm <= 1e-6;
     checks.push_back({"no gouge in the simulation", no_gouge,
                       figures.empty() ? "not simulated"
-                                      : fmt::format("{}: deepest cut below the target {:.2e} mm", no_gouge ? "yes" : "NO",
-                                                    figures.back().max_gouge_mm)});
+                                      : fmt::format("{}: deepest cut below the target {:.2e} mm",
+                                                    no_gouge ? "yes" : "NO", figures.back().max_gouge_mm)});
     return checks;
 }
 
@@ -241,13 +250,13 @@ report::HtmlReport runReportPage(const RunOutcome& o) {
     page.subtitle = fmt::format(
         "{} kernels, {} x {} patches of {} mm ({:.1f} x {:.1f} mm lens), D = {:.0f} mm, index {:.3f}; {} with the {}, "
         "from {}. Job: {}.",
-        d.decomposition.mixture.gaussians.size(), d.assembly.grid.cols, d.assembly.grid.rows, job.design.assembly.patch_mm,
-        surface.widthMm(), surface.heightMm(), job.design.assembly.optics.distance_mm, surface.ior, job.machine.name,
-        job.tool.name, o.stock.name,
+        d.decomposition.mixture.gaussians.size(), d.assembly.grid.cols, d.assembly.grid.rows,
+        job.design.assembly.patch_mm, surface.widthMm(), surface.heightMm(), job.design.assembly.optics.distance_mm,
+        surface.ior, job.machine.name, job.tool.name, o.stock.name,
         job.job_file ? job.job_file->string() : std::string("the built-in defaults (configs/jobs/paper.toml)"));
     page.warnings = o.warnings;
-    page.sections = {decompositionSection(o), surfaceSection(o), causticSection(o), focusSection(o),
-                     metricsSection(o), toolpathSection(o)};
+    page.sections = {decompositionSection(o), surfaceSection(o), causticSection(o),
+                     focusSection(o),         metricsSection(o), toolpathSection(o)};
     HtmlSection checks{"checks", "Checks", {}};
     HtmlTable t{{"check", "result"}, {}};
     for (const RunCheck& c : runChecks(o)) t.rows.push_back({{c.name, c.detail}, !c.pass});
@@ -255,8 +264,8 @@ report::HtmlReport runReportPage(const RunOutcome& o) {
     page.sections.push_back(checks);
     std::string timing;
     for (const StepTime& st : o.steps) timing += fmt::format("{} {:.1f} s; ", st.name, st.seconds);
-    page.footer = fmt::format("caustic run: {}total {:.1f} s, peak memory {:.0f} MB. Machine-readable: run.json.", timing,
-                              o.seconds, peakRssMb());
+    page.footer = fmt::format("caustic run: {}total {:.1f} s, peak memory {:.0f} MB. Machine-readable: run.json.",
+                              timing, o.seconds, peakRssMb());
     return page;
 }
 

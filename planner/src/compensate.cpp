@@ -26,7 +26,8 @@ Padded pad(const Heightmap& s, int r) {
     p.h = s.ny + 2 * r;
     p.z.assign(static_cast<std::size_t>(p.w) * p.h, kNegInf);
     for (int j = 0; j < s.ny; ++j)
-        std::copy(s.z_mm.begin() + static_cast<std::ptrdiff_t>(j) * s.nx, s.z_mm.begin() + static_cast<std::ptrdiff_t>(j + 1) * s.nx,
+        std::copy(s.z_mm.begin() + static_cast<std::ptrdiff_t>(j) * s.nx,
+                  s.z_mm.begin() + static_cast<std::ptrdiff_t>(j + 1) * s.nx,
                   p.z.begin() + static_cast<std::ptrdiff_t>(j + r) * p.w + r);
     return p;
 }
@@ -144,9 +145,10 @@ Heightmap compensateDiscs(const Heightmap& s, const Footprint& f, const std::vec
                     const int len = 2 * w + 1;
                     int l = 0;
                     while ((2 << l) <= len) ++l;
-                    const double* t = table.data() + static_cast<std::size_t>(y - y0) * table_row + static_cast<std::size_t>(l) * W;
-                    const double* a = t + (R - w);                   // the run starting at i - w
-                    const double* b = t + (R + w - (1 << l) + 1);    // the run ending at i + w
+                    const double* t =
+                        table.data() + static_cast<std::size_t>(y - y0) * table_row + static_cast<std::size_t>(l) * W;
+                    const double* a = t + (R - w);                 // the run starting at i - w
+                    const double* b = t + (R + w - (1 << l) + 1);  // the run ending at i + w
                     for (int i = 0; i < s.nx; ++i) disc[i] = std::max(disc[i], std::max(a[i], b[i]));
                     lookups += 2 * s.nx;
                 }

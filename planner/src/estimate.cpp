@@ -23,7 +23,8 @@ std::size_t rmlMoveBytes(const Point3& p, const Machine& m) {
         return n;
     };
     const double s = m.rml_steps_per_mm;
-    return 4 + digits(std::lround(p.x_mm * s)) + digits(std::lround(p.y_mm * s)) + digits(std::lround(p.z_mm * s));  // "Z" "," "," ";"
+    return 4 + digits(std::lround(p.x_mm * s)) + digits(std::lround(p.y_mm * s)) +
+           digits(std::lround(p.z_mm * s));  // "Z" "," "," ";"
 }
 
 namespace {
@@ -98,7 +99,8 @@ PassEstimate estimatePass(const ToolpathPass& pass, const Point3& from, const Ma
         if (seg[k].length == 0.0) continue;
         if (prev != n) {
             const Segment &p = seg[prev], &q = seg[k];
-            const double cos_theta = -(p.ux * q.ux + p.uy * q.uy + p.uz * q.uz);  // theta: the angle between the moves' lines
+            const double cos_theta =
+                -(p.ux * q.ux + p.uy * q.uy + p.uz * q.uz);  // theta: the angle between the moves' lines
             double v;
             if (cos_theta < -0.999999) {
                 v = std::numeric_limits<double>::infinity();  // straight on

@@ -31,8 +31,8 @@ Point3 machineFromOptics(const PartPlacement& pl, const Point3& o) {
     // footprint's corner (optics x0, y0 + H), which the turn puts at
     // (x0, -(y0 + H)), to the machine corner, and z = 0 to the floor.
     const double x = o.x_mm, y = -o.y_mm, z = -o.z_mm;
-    return {x - pl.optics_origin_mm.x() + pl.machine_x0_mm, y + pl.optics_origin_mm.y() + pl.height_mm + pl.machine_y0_mm,
-            z + pl.floor_z_mm};
+    return {x - pl.optics_origin_mm.x() + pl.machine_x0_mm,
+            y + pl.optics_origin_mm.y() + pl.height_mm + pl.machine_y0_mm, z + pl.floor_z_mm};
 }
 
 Point3 opticsFromMachine(const PartPlacement& pl, const Point3& m) {
@@ -57,7 +57,8 @@ void checkPlacement(const Surface& s, const PartPlacement& pl, const Stock& stoc
         throw InputError(what + ": the surface (" + mm(s.widthMm()) + " x " + mm(s.heightMm()) +
                          " mm) is larger than the stock " + stock.name + " (" + mm(stock.size_x_mm) + " x " +
                          mm(stock.size_y_mm) + " mm)");
-    if (pl.machine_x0_mm < -1e-9 || pl.machine_y0_mm < -1e-9 || pl.machine_x0_mm + pl.width_mm > stock.size_x_mm + 1e-9 ||
+    if (pl.machine_x0_mm < -1e-9 || pl.machine_y0_mm < -1e-9 ||
+        pl.machine_x0_mm + pl.width_mm > stock.size_x_mm + 1e-9 ||
         pl.machine_y0_mm + pl.height_mm > stock.size_y_mm + 1e-9)
         throw InputError(what + ": the part placed at (" + mm(pl.machine_x0_mm) + ", " + mm(pl.machine_y0_mm) +
                          ") mm leaves the stock");
@@ -72,7 +73,9 @@ Heightmap machineHeightmap(const Surface& s, const PartPlacement& pl, int margin
     const double p = s.pixel_mm;
     int left = margin_px, right = margin_px, bottom = margin_px, top = margin_px;
     if (clip) {
-        auto fit = [&](double room_mm) { return std::clamp(static_cast<int>(std::floor(room_mm / p + 1e-9)), 0, margin_px); };
+        auto fit = [&](double room_mm) {
+            return std::clamp(static_cast<int>(std::floor(room_mm / p + 1e-9)), 0, margin_px);
+        };
         left = fit(pl.machine_x0_mm);
         bottom = fit(pl.machine_y0_mm);
         right = fit(clip->size_x_mm - pl.machine_x0_mm - pl.width_mm);
@@ -89,9 +92,12 @@ Heightmap machineHeightmap(const Surface& s, const PartPlacement& pl, int margin
 }
 
 NodeGrid latticeFaceGrid(const PartPlacement& pl, double p) {
-    if (!(p > 0.0) || !std::isfinite(p)) throw InputError("the as-milled face's pitch must be > 0 mm, got " + std::to_string(p));
-    const long kx0 = std::lround(std::ceil(pl.machine_x0_mm / p - 1e-9)), kx1 = std::lround(std::floor((pl.machine_x0_mm + pl.width_mm) / p + 1e-9));
-    const long ky0 = std::lround(std::ceil(pl.machine_y0_mm / p - 1e-9)), ky1 = std::lround(std::floor((pl.machine_y0_mm + pl.height_mm) / p + 1e-9));
+    if (!(p > 0.0) || !std::isfinite(p))
+        throw InputError("the as-milled face's pitch must be > 0 mm, got " + std::to_string(p));
+    const long kx0 = std::lround(std::ceil(pl.machine_x0_mm / p - 1e-9)),
+               kx1 = std::lround(std::floor((pl.machine_x0_mm + pl.width_mm) / p + 1e-9));
+    const long ky0 = std::lround(std::ceil(pl.machine_y0_mm / p - 1e-9)),
+               ky1 = std::lround(std::floor((pl.machine_y0_mm + pl.height_mm) / p + 1e-9));
     NodeGrid g;
     g.pixel_mm = p;
     g.nx = static_cast<int>(kx1 - kx0 + 1);
@@ -120,7 +126,8 @@ Surface opticsFaceShell(const NodeGrid& g, const PartPlacement& pl, const Surfac
 void setFaceTile(Surface& shell, const PartPlacement& pl, int i0, int j0, int w, int h, const double* z) {
     for (int j = 0; j < h; ++j)
         for (int i = 0; i < w; ++i)
-            shell.at(i0 + i, shell.ny - 1 - (j0 + j)) = static_cast<float>(z[static_cast<std::size_t>(j) * w + i] - pl.floor_z_mm);
+            shell.at(i0 + i, shell.ny - 1 - (j0 + j)) =
+                static_cast<float>(z[static_cast<std::size_t>(j) * w + i] - pl.floor_z_mm);
 }
 
 Surface opticsSurface(const Heightmap& m, const PartPlacement& pl, const Surface& design) {
@@ -133,8 +140,8 @@ Surface opticsSurface(const Heightmap& m, const PartPlacement& pl, const Surface
     Surface out = design;
     for (int j = 0; j < design.ny; ++j)
         for (int i = 0; i < design.nx; ++i)
-            out.at(i, j) = static_cast<float>(m.at(static_cast<int>(di) + i, static_cast<int>(dj) + (design.ny - 1 - j)) -
-                                              pl.floor_z_mm);
+            out.at(i, j) = static_cast<float>(
+                m.at(static_cast<int>(di) + i, static_cast<int>(dj) + (design.ny - 1 - j)) - pl.floor_z_mm);
     return out;
 }
 
@@ -149,8 +156,8 @@ void checkToolpathFits(const Toolpath& path, const Stock& stock, const Machine& 
         if (t.x_mm < -eps || t.y_mm < -eps || t.z_mm < -eps || t.x_mm > machine.envelope_x_mm + eps ||
             t.y_mm > machine.envelope_y_mm + eps || t.z_mm > machine.envelope_z_mm + eps) {
             char buf[160];
-            std::snprintf(buf, sizeof buf, "%s (%.3f, %.3f, %.3f) mm on the table leaves the envelope of ", where.c_str(),
-                          t.x_mm, t.y_mm, t.z_mm);
+            std::snprintf(buf, sizeof buf, "%s (%.3f, %.3f, %.3f) mm on the table leaves the envelope of ",
+                          where.c_str(), t.x_mm, t.y_mm, t.z_mm);
             throw InputError(buf + machine.name);
         }
     };

@@ -21,9 +21,9 @@ namespace {
 constexpr double kSlackMm = 1e-9;  // rounding allowance on every band test (a picometre)
 
 struct Candidate {
-    std::int64_t n = 0;    // lattice level
-    double z_mm = 0.0;     // n * dz
-    double dev_mm = 0.0;   // z - p at its column
+    std::int64_t n = 0;   // lattice level
+    double z_mm = 0.0;    // n * dz
+    double dev_mm = 0.0;  // z - p at its column
     bool in_band = true;
 };
 
@@ -32,7 +32,9 @@ struct Candidate {
 struct Cost {
     std::int64_t chords = std::numeric_limits<std::int64_t>::max();
     double closeness_mm = 0.0;
-    bool operator<(const Cost& o) const { return chords != o.chords ? chords < o.chords : closeness_mm < o.closeness_mm; }
+    bool operator<(const Cost& o) const {
+        return chords != o.chords ? chords < o.chords : closeness_mm < o.closeness_mm;
+    }
 };
 constexpr std::int64_t kOffBandChord = std::int64_t{1} << 20;
 constexpr std::size_t kWideChordColumns = 300;  // a widened chord's reach (bounds the search in long gaps)
@@ -136,8 +138,10 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
             const double d = sb - sa;
             for (std::size_t b = first[cb]; b < first[cb + 1]; ++b) {
                 const double slope = (cand[b].z_mm - za) / d;
-                if (inside && cand[b].in_band && slope >= lo && slope <= hi) relax(a, b, 1);
-                else if (wide && slope >= wlo && slope <= whi) relax(a, b, 1 + kOffBandChord);
+                if (inside && cand[b].in_band && slope >= lo && slope <= hi)
+                    relax(a, b, 1);
+                else if (wide && slope >= wlo && slope <= whi)
+                    relax(a, b, 1 + kOffBandChord);
             }
         }
     }
@@ -158,7 +162,8 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
         const std::size_t n = run.s_steps.size();
         if (n >= 2) {
             // Is the last kept vertex on the line from the one before it to this one?
-            const std::int64_t ds1 = run.s_steps[n - 1] - run.s_steps[n - 2], dz1 = run.z_steps[n - 1] - run.z_steps[n - 2];
+            const std::int64_t ds1 = run.s_steps[n - 1] - run.s_steps[n - 2],
+                               dz1 = run.z_steps[n - 1] - run.z_steps[n - 2];
             const std::int64_t ds2 = ms - run.s_steps[n - 2], dz2 = nz - run.z_steps[n - 2];
             if (ds1 * dz2 == dz1 * ds2) {  // dropped: the chord to this vertex now covers its chord too
                 in = in && run.in_band.back();

@@ -27,7 +27,8 @@ double commonStep(double unit, double mechanical) {
     if (!(mechanical > 0.0)) return unit;
     constexpr double kPm = 1e9;  // picometres per mm
     const double a = std::round(unit * kPm), b = std::round(mechanical * kPm);
-    if (a < 1.0 || b < 1.0 || std::abs(a - unit * kPm) > 1e-3 * a || std::abs(b - mechanical * kPm) > 1e-3 * b) return unit;
+    if (a < 1.0 || b < 1.0 || std::abs(a - unit * kPm) > 1e-3 * a || std::abs(b - mechanical * kPm) > 1e-3 * b)
+        return unit;
     const auto ia = static_cast<long long>(a), ib = static_cast<long long>(b);
     const long long l = ia / std::gcd(ia, ib) * ib;
     if (l > static_cast<long long>(0.1 * kPm)) return unit;
@@ -56,7 +57,8 @@ void validate(const Machine& m, const std::string& what) {
     positive(what, "repeatability_mm", m.repeatability_mm);
     for (const auto& [key, v] : {std::pair<const char*, double>{"mechanical_step_xy_mm", m.mechanical_step_xy_mm},
                                  {"mechanical_step_z_mm", m.mechanical_step_z_mm}})
-        if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(what + ": " + key + " must be >= 0, got " + std::to_string(v));
+        if (!(v >= 0.0) || !std::isfinite(v))
+            throw InputError(what + ": " + key + " must be >= 0, got " + std::to_string(v));
     positive(what, "max_feed_xy_mm_s", m.max_feed_xy_mm_s);
     positive(what, "max_feed_z_mm_s", m.max_feed_z_mm_s);
     positive(what, "rapid_xy_mm_s", m.rapid_xy_mm_s);
@@ -75,7 +77,8 @@ void validate(const Machine& m, const std::string& what) {
                          std::to_string(m.rml_max));
     positive(what, "spindle_min_rpm", m.spindle_min_rpm);
     if (!(m.spindle_max_rpm >= m.spindle_min_rpm))
-        throw InputError(what + ": spindle_max_rpm must be >= spindle_min_rpm, got " + std::to_string(m.spindle_max_rpm));
+        throw InputError(what + ": spindle_max_rpm must be >= spindle_min_rpm, got " +
+                         std::to_string(m.spindle_max_rpm));
     if (m.rml_rc_min > m.rml_rc_max)
         throw InputError(what + ": rml_rc_min must not exceed rml_rc_max, got " + std::to_string(m.rml_rc_min) +
                          " and " + std::to_string(m.rml_rc_max));

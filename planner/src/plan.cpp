@@ -47,7 +47,8 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
     if (o.rough_tool) {
         validate(*o.rough_tool, "rough tool " + o.rough_tool->name);
         if (o.rough_tool->shape == CutterShape::Cone)
-            throw InputError("rough tool " + o.rough_tool->name + ": roughing takes a flat or ball end mill, not a cone");
+            throw InputError("rough tool " + o.rough_tool->name +
+                             ": roughing takes a flat or ball end mill, not a cone");
         if (o.rough_tool->name == tool.name)
             throw InputError("rough tool " + o.rough_tool->name + ": has the same name as the finishing tool");
         if (o.rough_tool->draft.leave_mm < tool.draft.leave_mm)
@@ -55,7 +56,8 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
                              std::to_string(o.rough_tool->draft.leave_mm) + " is less than the finishing tool's " +
                              std::to_string(tool.draft.leave_mm) + " (the allowance the fine pass is planned for)");
         for (const double v : {o.rest.tolerance_mm, o.rest.bridge_mm, o.rest.clearance_mm})
-            if (!(v >= 0.0) || !std::isfinite(v)) throw InputError("the rest machining's tolerance, bridge and clearance must be >= 0 mm");
+            if (!(v >= 0.0) || !std::isfinite(v))
+                throw InputError("the rest machining's tolerance, bridge and clearance must be >= 0 mm");
     }
     if (o.axis != 'x' && o.axis != 'y') throw InputError(std::string("the raster axis must be x or y, got ") + o.axis);
     if (!(o.tolerance_mm >= 0.0) || !(o.tolerance_mm < machine.resolution_mm))
@@ -76,8 +78,9 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
     const int j0 = static_cast<int>(std::lround((plan.placement.machine_y0_mm - plan.part.y0_mm) / surface.pixel_mm));
     for (int j = j0; j < j0 + surface.ny; ++j)
         for (int i = i0; i < i0 + surface.nx; ++i) {
-            const double d = o.axis == 'x' ? (j + 1 < j0 + surface.ny ? plan.part.at(i, j + 1) - plan.part.at(i, j) : 0.0)
-                                           : (i + 1 < i0 + surface.nx ? plan.part.at(i + 1, j) - plan.part.at(i, j) : 0.0);
+            const double d = o.axis == 'x'
+                                 ? (j + 1 < j0 + surface.ny ? plan.part.at(i, j + 1) - plan.part.at(i, j) : 0.0)
+                                 : (i + 1 < i0 + surface.nx ? plan.part.at(i + 1, j) - plan.part.at(i, j) : 0.0);
             plan.max_slope = std::max(plan.max_slope, std::abs(d) / surface.pixel_mm);
         }
 
@@ -87,7 +90,8 @@ Plan planSurface(const Surface& surface, const Machine& machine, const Tool& too
     plan.timings.compensate_s = since(t0);
     report("compensate", 1.0);
 
-    for (const auto& [name, c] : {std::pair<const char*, const CuttingConditions&>{"draft", tool.draft}, {"fine", tool.fine}}) {
+    for (const auto& [name, c] :
+         {std::pair<const char*, const CuttingConditions&>{"draft", tool.draft}, {"fine", tool.fine}}) {
         const double eff = effectiveStepoverMm(c.stepover_mm, surface.pixel_mm);
         if (std::abs(eff - c.stepover_mm) > 1e-9)
             spdlog::warn("{} stepover {} mm becomes {} mm: the lines run on whole pixels of {} mm", name, c.stepover_mm,

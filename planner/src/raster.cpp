@@ -94,8 +94,8 @@ struct Lines {
     int along() const { return axis == 'x' ? g.nx : g.ny; }
     double x(int l, int k) const { return axis == 'x' ? g.xMm(k) : g.xMm(l); }
     double y(int l, int k) const { return axis == 'x' ? g.yMm(l) : g.yMm(k); }
-    double s(int k) const { return axis == 'x' ? g.xMm(k) : g.yMm(k); }       // along a line
-    double cross(int l) const { return axis == 'x' ? g.yMm(l) : g.xMm(l); }   // across lines
+    double s(int k) const { return axis == 'x' ? g.xMm(k) : g.yMm(k); }      // along a line
+    double cross(int l) const { return axis == 'x' ? g.yMm(l) : g.xMm(l); }  // across lines
 };
 
 using ZFun = std::function<double(int l, int k)>;
@@ -252,7 +252,8 @@ ToolpathPass planRestDraftPass(const Heightmap& comp, const Heightmap& touch, co
 
     // The highest of a map over the nodes around a point (x, y): the removal places the tip at the nearest.
     auto around = [&](const Heightmap& h, double x, double y) {
-        const int i0 = static_cast<int>(std::floor((x - h.x0_mm) / p - 0.5)), j0 = static_cast<int>(std::floor((y - h.y0_mm) / p - 0.5));
+        const int i0 = static_cast<int>(std::floor((x - h.x0_mm) / p - 0.5)),
+                  j0 = static_cast<int>(std::floor((y - h.y0_mm) / p - 0.5));
         double m = -std::numeric_limits<double>::infinity();
         for (int j = std::max(0, j0); j <= std::min(h.ny - 1, j0 + 1); ++j)
             for (int i = std::max(0, i0); i <= std::min(h.nx - 1, i0 + 1); ++i) m = std::max(m, h.at(i, j));
@@ -320,8 +321,10 @@ ToolpathPass planRestDraftPass(const Heightmap& comp, const Heightmap& touch, co
                 before[k] = zk;
                 if (!need) continue;
                 const int a = std::max(0, k - 1), b = std::min(n - 1, k + 1);
-                if (!runs.empty() && a - runs.back().second <= bridge_px) runs.back().second = b;
-                else runs.push_back({a, b});
+                if (!runs.empty() && a - runs.back().second <= bridge_px)
+                    runs.back().second = b;
+                else
+                    runs.push_back({a, b});
             }
             if (runs.empty()) continue;
             if (!forward) {

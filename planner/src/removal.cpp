@@ -8,7 +8,9 @@
 
 namespace caustic::planner {
 
-Point3 passEnd(const ToolpathPass& pass, const Point3& from) { return pass.moves.empty() ? from : pass.moves.back().to; }
+Point3 passEnd(const ToolpathPass& pass, const Point3& from) {
+    return pass.moves.empty() ? from : pass.moves.back().to;
+}
 
 Heightmap tipHeights(const Heightmap& g, const ToolpathPass& pass, const Point3& from) {
     constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -56,7 +58,8 @@ Heightmap removeMaterial(const Heightmap& stock, const ToolpathPass& pass, const
 
 Heightmap removeMaterial(const Heightmap& stock, const Toolpath& path, const Tool& tool) {
     // The order does not matter for the result (a minimum over all samples); one erosion for all passes.
-    Heightmap tips(stock.nx, stock.ny, stock.pixel_mm, stock.x0_mm, stock.y0_mm, std::numeric_limits<double>::infinity());
+    Heightmap tips(stock.nx, stock.ny, stock.pixel_mm, stock.x0_mm, stock.y0_mm,
+                   std::numeric_limits<double>::infinity());
     Point3 at = path.park_mm;
     for (const ToolpathPass& pass : path.passes) {
         const Heightmap t = tipHeights(stock, pass, at);

@@ -9,10 +9,12 @@ namespace caustic::planner {
 
 void validate(const Stock& s, const Machine& m, const std::string& what) {
     auto positive = [&](const char* key, double v) {
-        if (!(v > 0.0) || !std::isfinite(v)) throw InputError(what + ": stock." + key + " must be > 0, got " + std::to_string(v));
+        if (!(v > 0.0) || !std::isfinite(v))
+            throw InputError(what + ": stock." + key + " must be > 0, got " + std::to_string(v));
     };
     auto nonNegative = [&](const char* key, double v) {
-        if (!(v >= 0.0) || !std::isfinite(v)) throw InputError(what + ": stock." + key + " must be >= 0, got " + std::to_string(v));
+        if (!(v >= 0.0) || !std::isfinite(v))
+            throw InputError(what + ": stock." + key + " must be >= 0, got " + std::to_string(v));
     };
     positive("size_x_mm", s.size_x_mm);
     positive("size_y_mm", s.size_y_mm);

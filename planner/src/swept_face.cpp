@@ -26,11 +26,11 @@ struct Cone {
 // A move prepared for the closed form: XY start, unit direction, length, slope.
 struct Seg {
     double ax, ay, az;
-    double ux, uy;   // unit XY direction (0, 0 for a vertical move)
-    double len;      // XY length (mm)
-    double g;        // dz per mm of XY travel (0 for a vertical move)
-    double gq;       // |g| / sqrt(c^2 - g^2) for |g| < c, +infinity otherwise
-    double z_lo;     // its lowest z
+    double ux, uy;              // unit XY direction (0, 0 for a vertical move)
+    double len;                 // XY length (mm)
+    double g;                   // dz per mm of XY travel (0 for a vertical move)
+    double gq;                  // |g| / sqrt(c^2 - g^2) for |g| < c, +infinity otherwise
+    double z_lo;                // its lowest z
     double bx0, by0, bx1, by1;  // XY box
 };
 
@@ -159,7 +159,8 @@ SweptFaceStats sweepFace(const std::vector<TipSegment>& moves, const Tool& tool,
                          "' is a flat or ball end mill");
     if (grid.nx <= 0 || grid.ny <= 0 || !(grid.pixel_mm > 0.0))
         throw InputError("the as-milled face needs a grid with nodes and a pitch > 0");
-    if (o.tile_px < 8) throw InputError("the as-milled face's tiles must be at least 8 nodes, got " + std::to_string(o.tile_px));
+    if (o.tile_px < 8)
+        throw InputError("the as-milled face's tiles must be at least 8 nodes, got " + std::to_string(o.tile_px));
     if (!(o.mechanical_step_mm >= 0.0) || !std::isfinite(o.mechanical_step_mm))
         throw InputError("the mechanical step must be >= 0 mm, got " + std::to_string(o.mechanical_step_mm));
     const Cone k{0.5 * tool.tip_diameter_mm, footprintRadius(tool), 1.0 / std::tan(0.5 * tool.cone_angle_rad)};
@@ -178,7 +179,8 @@ SweptFaceStats sweepFace(const std::vector<TipSegment>& moves, const Tool& tool,
         segs.push_back(s);
     }
     Index idx;
-    idx.cell = std::max(T * p, 0.25 * k.rs);  // about a tile, never so fine that the shank's reach spans a million cells
+    idx.cell =
+        std::max(T * p, 0.25 * k.rs);  // about a tile, never so fine that the shank's reach spans a million cells
     idx.cx0 = gx0, idx.cy0 = gy0;
     idx.ncx = std::max(1, static_cast<int>(std::ceil((gx1 - gx0) / idx.cell)));
     idx.ncy = std::max(1, static_cast<int>(std::ceil((gy1 - gy0) / idx.cell)));
@@ -277,7 +279,8 @@ SweptFaceStats sweepFace(const std::vector<TipSegment>& moves, const Tool& tool,
                 for (int bi = 0; bi < nbx; ++bi) {
                     double m = -kInf;
                     for (int j = bj * B; j < std::min(h, bj * B + B); ++j)
-                        for (int i = bi * B; i < std::min(w, bi * B + B); ++i) m = std::max(m, z[static_cast<std::size_t>(j) * w + i]);
+                        for (int i = bi * B; i < std::min(w, bi * B + B); ++i)
+                            m = std::max(m, z[static_cast<std::size_t>(j) * w + i]);
                     block_max[static_cast<std::size_t>(bj) * nbx + bi] = m;
                     tile_max = std::max(tile_max, m);
                 }
@@ -315,7 +318,9 @@ Heightmap sweptFace(const std::vector<TipSegment>& moves, const Tool& tool, cons
                     const SweptFaceOptions& options, SweptFaceStats* stats) {
     Heightmap out(grid.nx, grid.ny, grid.pixel_mm, grid.x0_mm, grid.y0_mm, options.top_z_mm);
     const SweptFaceStats s = sweepFace(moves, tool, grid, options, [&](int i0, int j0, int w, int h, const double* z) {
-        for (int j = 0; j < h; ++j) std::copy(z + static_cast<std::size_t>(j) * w, z + static_cast<std::size_t>(j + 1) * w, &out.at(i0, j0 + j));
+        for (int j = 0; j < h; ++j)
+            std::copy(z + static_cast<std::size_t>(j) * w, z + static_cast<std::size_t>(j + 1) * w,
+                      &out.at(i0, j0 + j));
     });
     if (stats) *stats = s;
     return out;

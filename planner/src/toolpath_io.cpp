@@ -181,12 +181,14 @@ Toolpath parseToolpath(const std::string& text, const std::string& what) {
             layers.size() != 1 + 2 * static_cast<std::size_t>(layers[0]))
             r.fail("layers: a count, then a level and a first move for each");
         const std::vector<double> count = r.numbers(r.keyed("moves"), 1);
-        if (count[0] < 0 || count[0] != static_cast<double>(static_cast<std::size_t>(count[0]))) r.fail("bad move count");
+        if (count[0] < 0 || count[0] != static_cast<double>(static_cast<std::size_t>(count[0])))
+            r.fail("bad move count");
         const std::size_t n = static_cast<std::size_t>(count[0]);
         for (std::size_t k = 0; k < static_cast<std::size_t>(layers[0]); ++k) {
             p.layer_z_mm.push_back(layers[1 + 2 * k]);
             const double first = layers[2 + 2 * k];
-            if (first < 0 || first > static_cast<double>(n) || first != static_cast<double>(static_cast<std::size_t>(first)))
+            if (first < 0 || first > static_cast<double>(n) ||
+                first != static_cast<double>(static_cast<std::size_t>(first)))
                 r.fail("layers: a first move outside the pass");
             p.layer_first_move.push_back(static_cast<std::size_t>(first));
         }
@@ -196,7 +198,10 @@ Toolpath parseToolpath(const std::string& text, const std::string& what) {
             if (m.size() < 2 || m[1] != ' ' || (m[0] != 'R' && m[0] != 'P' && m[0] != 'C'))
                 r.fail("expected a move: R, P or C and three numbers");
             const std::vector<double> v = r.numbers(m.substr(2), 3);
-            p.moves.push_back({m[0] == 'R' ? MoveKind::Rapid : m[0] == 'P' ? MoveKind::Plunge : MoveKind::Cut, {v[0], v[1], v[2]}});
+            p.moves.push_back({m[0] == 'R'   ? MoveKind::Rapid
+                               : m[0] == 'P' ? MoveKind::Plunge
+                                             : MoveKind::Cut,
+                               {v[0], v[1], v[2]}});
         }
         if (r.expect() != "end") r.fail("expected 'end' after " + std::to_string(n) + " moves");
         path.passes.push_back(std::move(p));

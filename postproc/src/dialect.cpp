@@ -32,7 +32,9 @@ class Rml1Dialect final : public Dialect {
     std::optional<std::pair<std::int64_t, std::int64_t>> stepRange() const override {
         return std::pair{static_cast<std::int64_t>(m_.rml_min), static_cast<std::int64_t>(m_.rml_max)};
     }
-    double speedAsWritten(double mm_s) const override { return std::floor(mm_s * 10.0 + 1e-9) / 10.0; }  // V in 0.1 mm/s
+    double speedAsWritten(double mm_s) const override {
+        return std::floor(mm_s * 10.0 + 1e-9) / 10.0;
+    }  // V in 0.1 mm/s
     double rpmAsWritten(double rpm) const override { return rpmFromRmlSpindleCode(m_, rmlSpindleCode(m_, rpm)); }
     bool rapidsUseSetSpeed() const override { return true; }
 
@@ -109,7 +111,8 @@ class Rml1Dialect final : public Dialect {
             out.push_back("!MC1;");
             out.push_back(command("W", {std::lround(r.spinup_s * 1000.0)}));
         }
-        out.push_back(speedCommand("V", std::min(r.plunge_feed_mm_s, s.feed_mm_s > 0.0 ? s.feed_mm_s : r.plunge_feed_mm_s)));
+        out.push_back(
+            speedCommand("V", std::min(r.plunge_feed_mm_s, s.feed_mm_s > 0.0 ? s.feed_mm_s : r.plunge_feed_mm_s)));
         out.push_back(command("Z", {x, y, z}));
         if (s.feed_mm_s > 0.0) out.push_back(speedCommand("V", s.feed_mm_s));
         if (s.xy_speed_mm_s > 0.0) out.push_back(speedCommand("VS", s.xy_speed_mm_s));
@@ -160,13 +163,16 @@ class GcodeDialect final : public Dialect {
             }
         }
         if (decimals_ > 6)
-            throw InputError("machine resolution " + trimmedFixed(step_mm_, 9) + " mm is not a whole number of micrometres/10");
+            throw InputError("machine resolution " + trimmedFixed(step_mm_, 9) +
+                             " mm is not a whole number of micrometres/10");
     }
     Language language() const override { return Language::Gcode; }
     std::string_view name() const override { return "G-code"; }
 
     std::optional<std::pair<std::int64_t, std::int64_t>> stepRange() const override { return std::nullopt; }
-    double speedAsWritten(double mm_s) const override { return std::floor(mm_s * 60.0 * 10.0 + 1e-9) / 600.0; }  // F in 0.1 mm/min
+    double speedAsWritten(double mm_s) const override {
+        return std::floor(mm_s * 60.0 * 10.0 + 1e-9) / 600.0;
+    }  // F in 0.1 mm/min
     double rpmAsWritten(double rpm) const override {
         return std::round(std::clamp(rpm, m_.spindle_min_rpm, m_.spindle_max_rpm));
     }

@@ -20,7 +20,6 @@ struct Word {
     std::size_t at = 0;
 };
 
-
 }  // namespace
 
 ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<CanonicalMove>& moves, SourceLocation at) {
@@ -80,8 +79,8 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
         if (n.length == 0) return fail(j, std::string("word '") + letter + "' without a number");
         if (n.too_long) return fail(j, "number with more digits than a double holds exactly");
         if (std::abs(n.value) > options_.gcode_max_abs_value)
-            return fail(j, "number " + std::string(line.substr(j, n.length)) + " is out of range (|v| <= " +
-                               trimmedFixed(options_.gcode_max_abs_value, 6) + ")");
+            return fail(j, "number " + std::string(line.substr(j, n.length)) +
+                               " is out of range (|v| <= " + trimmedFixed(options_.gcode_max_abs_value, 6) + ")");
         words.push_back({letter, n.value, n.integer, i});
         i = j + n.length;
     }
@@ -148,9 +147,15 @@ ReadCommand ProgramReader::executeGcode(std::string_view s, std::vector<Canonica
                 }
                 break;
             }
-            case 'X': if (!once(x)) return fail(w.at, "X twice in one block"); break;
-            case 'Y': if (!once(y)) return fail(w.at, "Y twice in one block"); break;
-            case 'Z': if (!once(z)) return fail(w.at, "Z twice in one block"); break;
+            case 'X':
+                if (!once(x)) return fail(w.at, "X twice in one block");
+                break;
+            case 'Y':
+                if (!once(y)) return fail(w.at, "Y twice in one block");
+                break;
+            case 'Z':
+                if (!once(z)) return fail(w.at, "Z twice in one block");
+                break;
             case 'F':
                 if (!once(f)) return fail(w.at, "F twice in one block");
                 f_at = w.at;

@@ -79,7 +79,8 @@ std::string changeInstruction(const Job& job, std::size_t k) {
     s += was.tool;
     s += "', put in '";
     s += next.tool;
-    s += "'; leave the X and Y origin as they are; set the Z origin with the new cutter's tip on the uncut top face at X ";
+    s += "'; leave the X and Y origin as they are; set the Z origin with the new cutter's tip on the uncut top face at "
+         "X ";
     s += fixed(t.x_mm, 3);
     s += " Y ";
     s += fixed(t.y_mm, 3);
@@ -99,7 +100,11 @@ std::string jobFileText(const Job& job) {
     j["programs"] = nlohmann::json::array();
     for (std::size_t k = 0; k < job.programs.size(); ++k) {
         const JobProgram& p = job.programs[k];
-        nlohmann::json e = {{"file", p.file}, {"tool", p.tool}, {"passes", p.passes}, {"bytes", p.bytes}, {"estimated_s", p.estimated_s}};
+        nlohmann::json e = {{"file", p.file},
+                            {"tool", p.tool},
+                            {"passes", p.passes},
+                            {"bytes", p.bytes},
+                            {"estimated_s", p.estimated_s}};
         if (k > 0) e["before"] = changeInstruction(job, k);
         j["programs"].push_back(e);
     }

@@ -12,7 +12,8 @@ StepPoint quantise(const planner::Point3& p, double step_mm, double slope_bound)
     StepPoint q;
     q.x = static_cast<std::int64_t>(std::llround(p.x_mm / step_mm));
     q.y = static_cast<std::int64_t>(std::llround(p.y_mm / step_mm));
-    const double shift = std::hypot(static_cast<double>(q.x) * step_mm - p.x_mm, static_cast<double>(q.y) * step_mm - p.y_mm);
+    const double shift =
+        std::hypot(static_cast<double>(q.x) * step_mm - p.x_mm, static_cast<double>(q.y) * step_mm - p.y_mm);
     const double raise = shift > kOnGrid * step_mm ? slope_bound * shift : 0.0;
     q.z = static_cast<std::int64_t>(std::ceil((p.z_mm + raise) / step_mm - kOnGrid));
     return q;

@@ -4,16 +4,26 @@ namespace caustic::postproc {
 
 const char* commandKindName(CommandKind kind) {
     switch (kind) {
-        case CommandKind::Setup: return "setup";
-        case CommandKind::Speed: return "speed";
-        case CommandKind::Spindle: return "spindle";
-        case CommandKind::Rapid: return "rapid";
-        case CommandKind::Plunge: return "plunge";
-        case CommandKind::Cut: return "cut";
-        case CommandKind::Dwell: return "dwell";
-        case CommandKind::Home: return "home";
-        case CommandKind::End: return "end";
-        case CommandKind::Comment: return "comment";
+        case CommandKind::Setup:
+            return "setup";
+        case CommandKind::Speed:
+            return "speed";
+        case CommandKind::Spindle:
+            return "spindle";
+        case CommandKind::Rapid:
+            return "rapid";
+        case CommandKind::Plunge:
+            return "plunge";
+        case CommandKind::Cut:
+            return "cut";
+        case CommandKind::Dwell:
+            return "dwell";
+        case CommandKind::Home:
+            return "home";
+        case CommandKind::End:
+            return "end";
+        case CommandKind::Comment:
+            return "comment";
     }
     return "?";
 }

@@ -114,7 +114,8 @@ ProgramEstimate estimateProgram(const ParsedProgram& parsed, const planner::Mach
         // Commands without motion (setup, dwell) still cross the link.
         if (e.link_limited_time_s < e.bytes / out.link_capacity_bytes_s && e.moves == 0)
             e.link_limited_time_s = e.bytes / out.link_capacity_bytes_s;
-        e.link_keeps_up = e.peak_link_bytes_s <= out.link_capacity_bytes_s && e.link_bytes_s <= out.link_capacity_bytes_s;
+        e.link_keeps_up =
+            e.peak_link_bytes_s <= out.link_capacity_bytes_s && e.link_bytes_s <= out.link_capacity_bytes_s;
         out.time_s += e.time_s;
         out.distance_mm += e.distance_mm;
         out.cut_mm += e.cut_mm;

@@ -74,8 +74,8 @@ bool readProgramMetadata(const std::filesystem::path& path, Program& program) {
             q.end_command = p.at("end_command").get<std::size_t>();
             if (q.first_command > q.end_command || q.end_command > program.commands.size() ||
                 (!program.passes.empty() && q.first_command < program.passes.back().end_command))
-                throw InputError(what + ": pass '" + q.name + "' has commands [" + std::to_string(q.first_command) + ", " +
-                                 std::to_string(q.end_command) + ") out of order or out of the program");
+                throw InputError(what + ": pass '" + q.name + "' has commands [" + std::to_string(q.first_command) +
+                                 ", " + std::to_string(q.end_command) + ") out of order or out of the program");
             q.feed_mm_s = p.at("feed_mm_s").get<double>();
             q.plunge_feed_mm_s = p.at("plunge_feed_mm_s").get<double>();
             q.rapid_mm_s = p.at("rapid_mm_s").get<double>();

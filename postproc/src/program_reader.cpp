@@ -19,8 +19,7 @@ std::size_t commandEnd(Language language, std::string_view bytes) {
     return k == std::string_view::npos ? k : k + 1;
 }
 
-ProgramReader::ProgramReader(Language language, ReadOptions options)
-    : language_(language), options_(options) {
+ProgramReader::ProgramReader(Language language, ReadOptions options) : language_(language), options_(options) {
     state_.position_mm = options_.start_mm;
 }
 
@@ -98,8 +97,8 @@ ParsedProgram parseProgram(Language language, std::string_view bytes, const Read
                 if (!out.program.commands.empty())
                     out.program.commands.back().length += static_cast<std::uint32_t>(rest.size());
                 else
-                    out.program.commands.push_back({0, static_cast<std::uint32_t>(rest.size()), 1,
-                                                    CommandKind::Comment, -1, true});
+                    out.program.commands.push_back(
+                        {0, static_cast<std::uint32_t>(rest.size()), 1, CommandKind::Comment, -1, true});
                 break;
             }
             end = bytes.size();
@@ -131,7 +130,8 @@ ParsedProgram parseProgram(Language language, std::string_view bytes, const Read
         r.command.line = r.at.line;
         for (std::size_t k = r.first_move; k < r.first_move + r.move_count; ++k)
             moves[k].command = out.program.commands.size();
-        if (r.ok && r.command.kind == CommandKind::Dwell) out.dwells.emplace_back(out.program.commands.size(), r.dwell_s);
+        if (r.ok && r.command.kind == CommandKind::Dwell)
+            out.dwells.emplace_back(out.program.commands.size(), r.dwell_s);
         out.program.commands.push_back(r.command);
         if (!r.ok && out.errors.size() < options.max_errors) out.errors.push_back(r.error);
         at = detail::advance(at, text, text.size());

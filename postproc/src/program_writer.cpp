@@ -57,9 +57,10 @@ class Writer {
         epilogue(top_mm);
         if (report_.points > 0) report_.mean_z_raise_mm = raise_sum / static_cast<double>(report_.points);
         prog_.quantisation = report_;
-        spdlog::debug("posted {} commands, {} bytes; quantisation: xy error <= {} mm, z raised <= {} mm; {} points merged",
-                      prog_.commands.size(), prog_.text.size(), report_.max_xy_error_mm, report_.max_z_raise_mm,
-                      report_.merged_points);
+        spdlog::debug(
+            "posted {} commands, {} bytes; quantisation: xy error <= {} mm, z raised <= {} mm; {} points merged",
+            prog_.commands.size(), prog_.text.size(), report_.max_xy_error_mm, report_.max_z_raise_mm,
+            report_.merged_points);
         return std::move(prog_);
     }
 
@@ -80,8 +81,10 @@ class Writer {
             if (!positive(p.feed_mm_s)) throw InputError(where + ": feed must be > 0 mm/s, got " + fmt(p.feed_mm_s));
             if (!positive(p.plunge_feed_mm_s))
                 throw InputError(where + ": plunge feed must be > 0 mm/s, got " + fmt(p.plunge_feed_mm_s));
-            if (!positive(p.rapid_mm_s)) throw InputError(where + ": rapid speed must be > 0 mm/s, got " + fmt(p.rapid_mm_s));
-            if (!positive(p.spindle_rpm)) throw InputError(where + ": spindle speed must be > 0 rev/min, got " + fmt(p.spindle_rpm));
+            if (!positive(p.rapid_mm_s))
+                throw InputError(where + ": rapid speed must be > 0 mm/s, got " + fmt(p.rapid_mm_s));
+            if (!positive(p.spindle_rpm))
+                throw InputError(where + ": spindle speed must be > 0 rev/min, got " + fmt(p.spindle_rpm));
             if (!std::isfinite(p.safe_z_mm)) throw InputError(where + ": safe height is not a number");
             if (p.moves.empty()) throw InputError(where + " has no moves");
             if (p.moves.front().kind != MoveKind::Rapid) throw InputError(where + ": its first move is not a rapid");
@@ -108,8 +111,9 @@ class Writer {
             const double eps = 1e-9 * std::max(1.0, std::abs(v[a]));
             const auto where = [&] { return std::string(where_); };
             if (v[a] < lo[a] - eps || v[a] > hi[a] + eps)
-                throw InputError(where() + ": " + axis[a] + " = " + fmt(v[a], 4) + " mm is outside the machine's envelope [" +
-                                 fmt(lo[a], 4) + ", " + fmt(hi[a], 4) + "] mm");
+                throw InputError(where() + ": " + axis[a] + " = " + fmt(v[a], 4) +
+                                 " mm is outside the machine's envelope [" + fmt(lo[a], 4) + ", " + fmt(hi[a], 4) +
+                                 "] mm");
             if (outsideRange(s[a]))
                 throw InputError(where() + ": " + axis[a] + " = " + fmt(v[a], 4) + " mm is " + std::to_string(s[a]) +
                                  " steps, outside the " + rangeText());
@@ -189,7 +193,8 @@ class Writer {
             warned_speed_ = true;
         }
         const double v = speedAsWritten(mm_s, limit);
-        if (!(v > 0.0)) throw InputError(where() + ": speed " + fmt(mm_s, 4) + " mm/s rounds to 0 in the machine's units");
+        if (!(v > 0.0))
+            throw InputError(where() + ": speed " + fmt(mm_s, 4) + " mm/s rounds to 0 in the machine's units");
         if (v == speed_) return;
         speed_ = v;
         if (const auto s = d_->speed(v)) emit(CommandKind::Speed, *s);  // else it goes on the next feed move
@@ -331,8 +336,10 @@ class Writer {
         std::vector<StepPoint> run;
         while (i < moves.size()) {
             if (moves[i].kind != MoveKind::Cut || out.empty() || !o_.merge_collinear) {
-                if (out.empty() || !(moves[i].to == out.back().to)) out.push_back(moves[i]);
-                else ++report_.merged_points;
+                if (out.empty() || !(moves[i].to == out.back().to))
+                    out.push_back(moves[i]);
+                else
+                    ++report_.merged_points;
                 ++i;
                 continue;
             }
@@ -340,8 +347,10 @@ class Writer {
             run.clear();
             run.push_back(out.back().to);
             while (j < moves.size() && moves[j].kind == MoveKind::Cut) {
-                if (!(moves[j].to == run.back())) run.push_back(moves[j].to);
-                else ++report_.merged_points;
+                if (!(moves[j].to == run.back()))
+                    run.push_back(moves[j].to);
+                else
+                    ++report_.merged_points;
                 ++j;
             }
             const std::vector<bool> keep = mergeOneSided(run, tol_steps);
@@ -350,8 +359,10 @@ class Writer {
             StepPoint last = out.back().to;
             for (std::size_t k = i; k < j; ++k) {
                 if (moves[k].to == last) continue;
-                if (keep[r]) out.push_back(moves[k]);
-                else ++report_.merged_points;
+                if (keep[r])
+                    out.push_back(moves[k]);
+                else
+                    ++report_.merged_points;
                 last = moves[k].to;
                 ++r;
             }

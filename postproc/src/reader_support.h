@@ -3,9 +3,9 @@
 
 #include <charconv>
 #include <cstdint>
-#include <system_error>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 #include "caustic/postproc/program_reader.h"
 
@@ -22,7 +22,7 @@ std::size_t firstBadByte(std::string_view s);
 // At most 15 significant digits before the point (so that it is exact in a double).
 struct Number {
     double value = 0.0;
-    bool integer = true;  // no decimal point
+    bool integer = true;     // no decimal point
     std::size_t length = 0;  // bytes read; 0: not a number
     bool too_long = false;   // digits beyond what a double holds exactly
 };

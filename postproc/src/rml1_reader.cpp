@@ -46,10 +46,11 @@ void tokenize(std::string_view s, Tokens& t) {
     t.name_at = i;
     if (i < s.size() && (s[i] == '!' || s[i] == '^')) t.name += s[i++];
     while (i < s.size() && s[i] >= 'A' && s[i] <= 'Z') t.name += s[i++];
-    if (i < s.size() && !isBlank(s[i]) && !(s[i] >= '0' && s[i] <= '9') && s[i] != '-' && s[i] != '+' &&
-        s[i] != '.' && s[i] != ';') {
+    if (i < s.size() && !isBlank(s[i]) && !(s[i] >= '0' && s[i] <= '9') && s[i] != '-' && s[i] != '+' && s[i] != '.' &&
+        s[i] != ';') {
         const char c = s[i];
-        if (c >= 'a' && c <= 'z') return fail(i, std::string("lower-case '") + c + "' in a command name (RML-1 is upper case)");
+        if (c >= 'a' && c <= 'z')
+            return fail(i, std::string("lower-case '") + c + "' in a command name (RML-1 is upper case)");
         return fail(i, std::string("unexpected character '") + c + "'");
     }
     if (t.name.empty() || t.name == "!" || t.name == "^") {
@@ -107,9 +108,7 @@ ReadCommand ProgramReader::executeRml1(std::string_view s, std::vector<Canonical
     const planner::Machine& machine = options_.machine;
     const double step = 1.0 / static_cast<double>(machine.rml_steps_per_mm);
 
-    auto needCount = [&](std::size_t lo, std::size_t hi) -> bool {
-        return p.size() >= lo && p.size() <= hi;
-    };
+    auto needCount = [&](std::size_t lo, std::size_t hi) -> bool { return p.size() >= lo && p.size() <= hi; };
     auto countError = [&](const std::string& what) { return fail(t.name_at, name + " takes " + what); };
     // A coordinate parameter: an integer in the range, in steps; returns mm.
     std::size_t bad_param = std::string::npos;
@@ -123,8 +122,10 @@ ReadCommand ProgramReader::executeRml1(std::string_view s, std::vector<Canonical
         } else if (q.value < static_cast<double>(static_cast<std::int64_t>(machine.rml_min)) ||
                    q.value > static_cast<double>(static_cast<std::int64_t>(machine.rml_max))) {
             bad_param = q.at;
-            bad_message = "coordinate " + std::to_string(static_cast<long long>(q.value)) + " is outside the parameter range [" +
-                          std::to_string(static_cast<std::int64_t>(machine.rml_min)) + ", " + std::to_string(static_cast<std::int64_t>(machine.rml_max)) + "]";
+            bad_message = "coordinate " + std::to_string(static_cast<long long>(q.value)) +
+                          " is outside the parameter range [" +
+                          std::to_string(static_cast<std::int64_t>(machine.rml_min)) + ", " +
+                          std::to_string(static_cast<std::int64_t>(machine.rml_max)) + "]";
         }
         return q.value * step;
     };

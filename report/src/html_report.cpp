@@ -99,7 +99,8 @@ std::string renderHtml(const HtmlReport& r) {
     s << "<h1>" << xmlEscape(r.title) << "</h1>\n";
     if (!r.subtitle.empty()) s << "<p class=\"subtitle\">" << xmlEscape(r.subtitle) << "</p>\n";
     s << "<nav>";
-    for (const HtmlSection& sec : r.sections) s << "<a href=\"#" << xmlEscape(sec.id) << "\">" << xmlEscape(sec.title) << "</a>";
+    for (const HtmlSection& sec : r.sections)
+        s << "<a href=\"#" << xmlEscape(sec.id) << "\">" << xmlEscape(sec.title) << "</a>";
     s << "</nav>\n";
     s << "<section id=\"warnings\">\n";
     if (r.warnings.empty()) s << "<p class=\"ok\">No warnings.</p>\n";

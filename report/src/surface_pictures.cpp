@@ -48,10 +48,9 @@ Blocks blockMeans(const Surface& s, int max_side) {
 
 std::array<std::uint8_t, 3> viridis(double t) {
     // matplotlib's viridis at 0, 1/9, ..., 1.
-    static const std::uint8_t kStops[10][3] = {{0x44, 0x01, 0x54}, {0x48, 0x28, 0x78}, {0x3e, 0x49, 0x89},
-                                               {0x31, 0x68, 0x8e}, {0x26, 0x82, 0x8e}, {0x1f, 0x9e, 0x89},
-                                               {0x35, 0xb7, 0x79}, {0x6e, 0xce, 0x58}, {0xb5, 0xde, 0x2b},
-                                               {0xfd, 0xe7, 0x25}};
+    static const std::uint8_t kStops[10][3] = {
+        {0x44, 0x01, 0x54}, {0x48, 0x28, 0x78}, {0x3e, 0x49, 0x89}, {0x31, 0x68, 0x8e}, {0x26, 0x82, 0x8e},
+        {0x1f, 0x9e, 0x89}, {0x35, 0xb7, 0x79}, {0x6e, 0xce, 0x58}, {0xb5, 0xde, 0x2b}, {0xfd, 0xe7, 0x25}};
     if (!std::isfinite(t)) t = 0.0;
     t = std::clamp(t, 0.0, 1.0) * 9.0;
     const int k = std::min(8, static_cast<int>(t));
@@ -77,7 +76,8 @@ Image shadedRelief(const Surface& s, const ReliefOptions& o) {
             };
             const double dzdx = (z(c + 1, r) - z(c - 1, r)) / ((std::min(c + 1, b.width - 1) - std::max(c - 1, 0)) * p);
             // Row index grows downwards (towards smaller y).
-            const double dzdy = (z(c, r - 1) - z(c, r + 1)) / ((std::min(r + 1, b.height - 1) - std::max(r - 1, 0)) * p);
+            const double dzdy =
+                (z(c, r - 1) - z(c, r + 1)) / ((std::min(r + 1, b.height - 1) - std::max(r - 1, 0)) * p);
             const double nx = -dzdx, ny = -dzdy, nz = 1.0;
             const double norm = std::sqrt(nx * nx + ny * ny + nz * nz);
             const double shade = std::max(0.0, (nx * lx + ny * ly + nz * lz) / norm);
@@ -106,8 +106,9 @@ std::string svgColourBar(double lo, double hi, const std::string& label, int hei
     auto ypx = [&](double v) { return top + bar_h - (v - lo) / (hi - lo) * bar_h; };
     std::ostringstream s;
     s << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height_px << "\" viewBox=\"0 0 "
-      << width << ' ' << height_px << "\" font-family=\"DejaVu Sans, Arial, sans-serif\" font-size=\"12\">\n";
+    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height_px
+      << "\" viewBox=\"0 0 " << width << ' ' << height_px
+      << "\" font-family=\"DejaVu Sans, Arial, sans-serif\" font-size=\"12\">\n";
     s << "<defs><linearGradient id=\"scale\" x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">\n";
     for (int k = 0; k <= 10; ++k) {
         const auto c = viridis(k / 10.0);
@@ -129,8 +130,8 @@ std::string svgColourBar(double lo, double hi, const std::string& label, int hei
           << xmlEscape(formatTick(v, t.decimals)) << "</text>\n";
     }
     const double cx = width - 16.0, cy = top + bar_h / 2;
-    s << "<text class=\"label\" x=\"" << cx << "\" y=\"" << cy << "\" text-anchor=\"middle\" transform=\"rotate(-90 " << cx
-      << ' ' << cy << ")\">" << xmlEscape(label) << "</text>\n";
+    s << "<text class=\"label\" x=\"" << cx << "\" y=\"" << cy << "\" text-anchor=\"middle\" transform=\"rotate(-90 "
+      << cx << ' ' << cy << ")\">" << xmlEscape(label) << "</text>\n";
     s << "</svg>\n";
     return s.str();
 }

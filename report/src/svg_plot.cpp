@@ -11,9 +11,7 @@
 #include "caustic/core/util/format.h"
 
 namespace caustic::report {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 double niceNumber(double x, bool round) {
     assert(x > 0.0 && std::isfinite(x));
@@ -21,8 +19,10 @@ double niceNumber(double x, bool round) {
     const double p = std::pow(10.0, e);
     const double f = x / p;  // in [1, 10)
     double nf;
-    if (round) nf = f < 1.5 ? 1.0 : f < 3.0 ? 2.0 : f < 7.0 ? 5.0 : 10.0;
-    else nf = f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0;
+    if (round)
+        nf = f < 1.5 ? 1.0 : f < 3.0 ? 2.0 : f < 7.0 ? 5.0 : 10.0;
+    else
+        nf = f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0;
     return nf * p;
 }
 
@@ -84,12 +84,23 @@ std::string xmlEscape(const std::string& s) {
     out.reserve(s.size());
     for (char c : s) {
         switch (c) {
-            case '&': out += "&amp;"; break;
-            case '<': out += "&lt;"; break;
-            case '>': out += "&gt;"; break;
-            case '"': out += "&quot;"; break;
-            case '\'': out += "&#39;"; break;
-            default: out += c;
+            case '&':
+                out += "&amp;";
+                break;
+            case '<':
+                out += "&lt;";
+                break;
+            case '>':
+                out += "&gt;";
+                break;
+            case '"':
+                out += "&quot;";
+                break;
+            case '\'':
+                out += "&#39;";
+                break;
+            default:
+                out += c;
         }
     }
     return out;
@@ -111,7 +122,8 @@ PlotFrame plotFrame(const LinePlot& plot) {
         for (std::size_t k = 0; k < s.x.size(); ++k) {
             if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) continue;
             if (plot.log_y && !(s.y[k] > 0.0))
-                throw InputError("plot '" + plot.title + "': a logarithmic axis needs y > 0, got " + std::to_string(s.y[k]));
+                throw InputError("plot '" + plot.title + "': a logarithmic axis needs y > 0, got " +
+                                 std::to_string(s.y[k]));
             const double y = plot.log_y ? std::log10(s.y[k]) : s.y[k];
             x0 = std::min(x0, s.x[k]), x1 = std::max(x1, s.x[k]);
             y0 = std::min(y0, y), y1 = std::max(y1, y);
@@ -148,9 +160,11 @@ std::string svgLinePlot(const LinePlot& plot) {
     s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << plot.width_px << "\" height=\"" << plot.height_px
       << "\" viewBox=\"0 0 " << plot.width_px << ' ' << plot.height_px
       << "\" font-family=\"DejaVu Sans, Arial, sans-serif\" font-size=\"12\">\n";
-    s << "<rect x=\"0\" y=\"0\" width=\"" << plot.width_px << "\" height=\"" << plot.height_px << "\" fill=\"#ffffff\"/>\n";
+    s << "<rect x=\"0\" y=\"0\" width=\"" << plot.width_px << "\" height=\"" << plot.height_px
+      << "\" fill=\"#ffffff\"/>\n";
     if (!plot.title.empty())
-        s << "<text class=\"title\" x=\"" << fixed(plot.width_px / 2.0, 2) << "\" y=\"20\" text-anchor=\"middle\" font-size=\"14\" "
+        s << "<text class=\"title\" x=\"" << fixed(plot.width_px / 2.0, 2)
+          << "\" y=\"20\" text-anchor=\"middle\" font-size=\"14\" "
           << "font-weight=\"bold\">" << xmlEscape(plot.title) << "</text>\n";
     const double bottom = f.top_px + f.height_px, right = f.left_px + f.width_px;
     // Grid and ticks.
@@ -163,41 +177,42 @@ std::string svgLinePlot(const LinePlot& plot) {
     for (std::size_t k = 0; k < f.x.values.size(); ++k) {
         const double v = f.x.values[k];
         const double px = f.xPx(v);
-        s << "<line x1=\"" << fixed(px, 2) << "\" y1=\"" << fixed(f.top_px, 2) << "\" x2=\"" << fixed(px, 2) << "\" y2=\"" << fixed(bottom, 2)
-          << "\" stroke=\"#dddddd\"/>\n";
-        s << "<line x1=\"" << fixed(px, 2) << "\" y1=\"" << fixed(bottom, 2) << "\" x2=\"" << fixed(px, 2) << "\" y2=\"" << fixed(bottom + 5, 2)
-          << "\"/>\n";
-        s << "<text class=\"tick\" x=\"" << fixed(px, 2) << "\" y=\"" << fixed(bottom + 18, 2) << "\" text-anchor=\"middle\" stroke=\"none\">"
-          << xmlEscape(xl.text[k]) << "</text>\n";
+        s << "<line x1=\"" << fixed(px, 2) << "\" y1=\"" << fixed(f.top_px, 2) << "\" x2=\"" << fixed(px, 2)
+          << "\" y2=\"" << fixed(bottom, 2) << "\" stroke=\"#dddddd\"/>\n";
+        s << "<line x1=\"" << fixed(px, 2) << "\" y1=\"" << fixed(bottom, 2) << "\" x2=\"" << fixed(px, 2) << "\" y2=\""
+          << fixed(bottom + 5, 2) << "\"/>\n";
+        s << "<text class=\"tick\" x=\"" << fixed(px, 2) << "\" y=\"" << fixed(bottom + 18, 2)
+          << "\" text-anchor=\"middle\" stroke=\"none\">" << xmlEscape(xl.text[k]) << "</text>\n";
     }
     s << "</g>\n<g class=\"y-axis\" stroke=\"#000000\">\n";
     for (std::size_t k = 0; k < f.y.values.size(); ++k) {
         const double v = f.y.values[k];
         const double px = f.top_px + f.height_px - (v - f.y.lo) / (f.y.hi - f.y.lo) * f.height_px;
-        s << "<line x1=\"" << fixed(f.left_px, 2) << "\" y1=\"" << fixed(px, 2) << "\" x2=\"" << fixed(right, 2) << "\" y2=\"" << fixed(px, 2)
-          << "\" stroke=\"#dddddd\"/>\n";
-        s << "<line x1=\"" << fixed(f.left_px - 5, 2) << "\" y1=\"" << fixed(px, 2) << "\" x2=\"" << fixed(f.left_px, 2) << "\" y2=\""
-          << fixed(px, 2) << "\"/>\n";
-        const std::string label = f.log_y ? formatTick(std::pow(10.0, v), std::max(0, -static_cast<int>(v)))
-                                          : yl.text[k];
+        s << "<line x1=\"" << fixed(f.left_px, 2) << "\" y1=\"" << fixed(px, 2) << "\" x2=\"" << fixed(right, 2)
+          << "\" y2=\"" << fixed(px, 2) << "\" stroke=\"#dddddd\"/>\n";
+        s << "<line x1=\"" << fixed(f.left_px - 5, 2) << "\" y1=\"" << fixed(px, 2) << "\" x2=\"" << fixed(f.left_px, 2)
+          << "\" y2=\"" << fixed(px, 2) << "\"/>\n";
+        const std::string label =
+            f.log_y ? formatTick(std::pow(10.0, v), std::max(0, -static_cast<int>(v))) : yl.text[k];
         s << "<text class=\"tick\" x=\"" << fixed(f.left_px - 8, 2) << "\" y=\"" << fixed(px + 4, 2)
           << "\" text-anchor=\"end\" stroke=\"none\">" << xmlEscape(label) << "</text>\n";
     }
     s << "</g>\n";
-    s << "<rect x=\"" << fixed(f.left_px, 2) << "\" y=\"" << fixed(f.top_px, 2) << "\" width=\"" << fixed(f.width_px, 2) << "\" height=\""
-      << fixed(f.height_px, 2) << "\" fill=\"none\" stroke=\"#000000\"/>\n";
+    s << "<rect x=\"" << fixed(f.left_px, 2) << "\" y=\"" << fixed(f.top_px, 2) << "\" width=\"" << fixed(f.width_px, 2)
+      << "\" height=\"" << fixed(f.height_px, 2) << "\" fill=\"none\" stroke=\"#000000\"/>\n";
     s << "<text class=\"x-label\" x=\"" << fixed(f.left_px + f.width_px / 2, 2) << "\" y=\"" << fixed(bottom + 36, 2)
       << "\" text-anchor=\"middle\">" << xmlEscape(titled(plot.x_label, xl.exponent)) << "</text>\n";
     s << "<text class=\"y-label\" x=\"16\" y=\"" << fixed(f.top_px + f.height_px / 2, 2) << "\" text-anchor=\"middle\" "
-      << "transform=\"rotate(-90 16 " << fixed(f.top_px + f.height_px / 2, 2) << ")\">" << xmlEscape(titled(plot.y_label, yl.exponent)) << "</text>\n";
+      << "transform=\"rotate(-90 16 " << fixed(f.top_px + f.height_px / 2, 2) << ")\">"
+      << xmlEscape(titled(plot.y_label, yl.exponent)) << "</text>\n";
     // The data: one polyline per unbroken run of finite points.
     for (const PlotSeries& series : plot.series) {
         s << "<g class=\"series\" data-name=\"" << xmlEscape(series.name) << "\">\n";
         std::string points;
         auto flush = [&] {
             if (!points.empty())
-                s << "<polyline fill=\"none\" stroke=\"" << xmlEscape(series.colour) << "\" stroke-width=\"1.5\" points=\""
-                  << points << "\"/>\n";
+                s << "<polyline fill=\"none\" stroke=\"" << xmlEscape(series.colour)
+                  << "\" stroke-width=\"1.5\" points=\"" << points << "\"/>\n";
             points.clear();
         };
         for (std::size_t k = 0; k < series.x.size(); ++k) {
@@ -221,9 +236,11 @@ std::string svgLinePlot(const LinePlot& plot) {
         const double y = plot.height_px - 14.0;
         s << "<g class=\"legend\">\n";
         for (const PlotSeries& series : plot.series) {
-            s << "<line x1=\"" << fixed(x, 2) << "\" y1=\"" << fixed(y - 4, 2) << "\" x2=\"" << fixed(x + 20, 2) << "\" y2=\"" << fixed(y - 4, 2)
-              << "\" stroke=\"" << xmlEscape(series.colour) << "\" stroke-width=\"2\"/>\n";
-            s << "<text x=\"" << fixed(x + 25, 2) << "\" y=\"" << fixed(y, 2) << "\">" << xmlEscape(series.name) << "</text>\n";
+            s << "<line x1=\"" << fixed(x, 2) << "\" y1=\"" << fixed(y - 4, 2) << "\" x2=\"" << fixed(x + 20, 2)
+              << "\" y2=\"" << fixed(y - 4, 2) << "\" stroke=\"" << xmlEscape(series.colour)
+              << "\" stroke-width=\"2\"/>\n";
+            s << "<text x=\"" << fixed(x + 25, 2) << "\" y=\"" << fixed(y, 2) << "\">" << xmlEscape(series.name)
+              << "</text>\n";
             x += 40.0 + 7.0 * static_cast<double>(series.name.size());
         }
         s << "</g>\n";

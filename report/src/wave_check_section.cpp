@@ -23,22 +23,23 @@ WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::strin
     HtmlFigures figures;
     for (std::size_t k = 0; k < check.patches.size(); ++k) {
         const PatchWave& p = check.patches[k];
-        table.rows.push_back({{std::to_string(p.cell), fmt::format("({:.1f}, {:.1f})", p.centre_mm.x(), p.centre_mm.y()),
-                               fmt::format("{:.2f}", p.milled.pitch_mm * 1e3), fmt::format("{:.3f}", p.designed_kept),
-                               fmt::format("{:.3f}", p.milled_kept), fmt::format("{:.3f}", p.milled.aliased_share)},
-                              p.milled_kept < 0.7});
+        table.rows.push_back(
+            {{std::to_string(p.cell), fmt::format("({:.1f}, {:.1f})", p.centre_mm.x(), p.centre_mm.y()),
+              fmt::format("{:.2f}", p.milled.pitch_mm * 1e3), fmt::format("{:.3f}", p.designed_kept),
+              fmt::format("{:.3f}", p.milled_kept), fmt::format("{:.3f}", p.milled.aliased_share)},
+             p.milled_kept < 0.7});
         // The designed picture's brightest pixel is white in both.
-        const float white = std::max(1e-30f, *std::max_element(p.designed.irradiance.pixels.begin(),
-                                                               p.designed.irradiance.pixels.end()));
+        const float white = std::max(
+            1e-30f, *std::max_element(p.designed.irradiance.pixels.begin(), p.designed.irradiance.pixels.end()));
         for (const auto& [which, result, kept] :
              {std::tuple{"designed", &p.designed, p.designed_kept}, std::tuple{"milled", &p.milled, p.milled_kept}}) {
             const std::string src = fmt::format("{}-{}-{}.png", prefix, p.cell, which);
             out.pictures.emplace_back(src, viewerFromWall(encodeForDisplay(result->irradiance, white), reflective));
-            figures.images.push_back(
-                {src, fmt::format("Patch {}, {}: {:.3f} kept ({:.1f} x {:.1f} mm of wall)", p.cell,
-                                  std::string(which) == "designed" ? "designed" : "as milled", kept,
-                                  result->wall.widthMm(), result->wall.heightMm()),
-                 200});
+            figures.images.push_back({src,
+                                      fmt::format("Patch {}, {}: {:.3f} kept ({:.1f} x {:.1f} mm of wall)", p.cell,
+                                                  std::string(which) == "designed" ? "designed" : "as milled", kept,
+                                                  result->wall.widthMm(), result->wall.heightMm()),
+                                      200});
         }
     }
     table.rows.push_back({{"mean", "", "", fmt::format("{:.3f}", check.mean_designed_kept),

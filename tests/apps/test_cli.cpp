@@ -5,9 +5,9 @@
 
 #include <fstream>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/mixture_io.h"
 #include "caustic/core/lens/surface.h"
+#include "caustic/core/util/error.h"
 #include "caustic/pipeline/config/job_config.h"
 #include "caustic/pipeline/config/material_config.h"
 #include "cli/parse.h"
@@ -24,7 +24,8 @@ const std::string kSmall = " --gaussians 64 --samples 60000 --iterations 4";
 
 TEST(CliDecompose, WritesTheMixtureAndItsPictures) {
     TempDir dir;
-    const auto r = runCaustic("decompose '" + kCamera + "' -o '" + (dir / "mix.json").string() + "'" + kSmall, dir.path());
+    const auto r =
+        runCaustic("decompose '" + kCamera + "' -o '" + (dir / "mix.json").string() + "'" + kSmall, dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(dir.files(), (std::vector<std::string>{"mix-ellipses.png", "mix-render.png", "mix.json"}));
     const GaussianMixture m = readMixture(dir / "mix.json");
@@ -178,9 +179,8 @@ TEST(Parse, CommaSeparatedNumbers) {
 
 TEST(CliPatch, WritesASurfaceThatReadsBack) {
     TempDir dir;
-    const auto r = runCaustic("patch --mean-mm 5,-3 --cov-mm2 1.44,0.3,0.36 --facets 60 -o '" +
-                                  (dir / "p.pfm").string() + "'",
-                              dir.path());
+    const auto r = runCaustic(
+        "patch --mean-mm 5,-3 --cov-mm2 1.44,0.3,0.36 --facets 60 -o '" + (dir / "p.pfm").string() + "'", dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(dir.files(), (std::vector<std::string>{"p.json", "p.pfm", "p.png"}));
     const Surface s = readSurface(dir / "p.pfm");

@@ -3,14 +3,14 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/image_io.h"
-#include "caustic/core/simulation/metrics.h"
 #include "caustic/core/io/mixture_io.h"
-#include "caustic/core/simulation/photon_tracer.h"
 #include "caustic/core/lens/surface.h"
-#include "cli/design_command.h"
+#include "caustic/core/simulation/metrics.h"
+#include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/util/error.h"
 #include "caustic/pipeline/config/job_config.h"
+#include "cli/design_command.h"
 #include "test_support.h"
 
 using namespace caustic;
@@ -123,9 +123,9 @@ TEST(DesignCommand, BadJobsAreOneLineAndWriteNothing) {
     for (std::size_t i = 0; i < cases.size(); ++i) {
         const auto job = writeJob(dir, "job" + std::to_string(i) + ".toml", cases[i].first);
         const auto out = dir / ("out" + std::to_string(i));
-        const auto r = test::runCaustic("design '" + kSource + "/examples/letter-f.png' -o '" + out.string() +
-                                            "' --job '" + job.string() + "'",
-                                        dir.path());
+        const auto r = test::runCaustic(
+            "design '" + kSource + "/examples/letter-f.png' -o '" + out.string() + "' --job '" + job.string() + "'",
+            dir.path());
         EXPECT_EQ(r.exit_code, 2) << cases[i].second;
         EXPECT_EQ(test::countLines(r.err), 1) << r.err;
         EXPECT_NE(r.err.find(cases[i].second), std::string::npos) << r.err;
@@ -156,9 +156,9 @@ TEST(DesignCommand, CausticPictureReadsAsTheFForALensAndForAMirror) {
         if (reflective) text.replace(text.find("[lens]\n"), 7, "[lens]\nreflective = true\n");
         const auto job = writeJob(dir, reflective ? "mirror.toml" : "lens.toml", text);
         const auto out = dir / (reflective ? "mirror" : "lens");
-        const auto r = test::runCaustic("design '" + kSource + "/examples/letter-f.png' -o '" + out.string() +
-                                            "' --job '" + job.string() + "' -q",
-                                        dir.path());
+        const auto r = test::runCaustic(
+            "design '" + kSource + "/examples/letter-f.png' -o '" + out.string() + "' --job '" + job.string() + "' -q",
+            dir.path());
         ASSERT_EQ(r.exit_code, 0) << r.err;
         // The mixture's picture is the F; the caustic (too coarse at 8 x 8 to
         // tell an F from its mirror by itself) is the mixture's picture.
@@ -183,8 +183,10 @@ TEST(DesignCommand, CausticPictureReadsAsTheFForALensAndForAMirror) {
         const Image optics = tracePhotons(lens, t).irradiance;
         const double as_seen = compareToTarget(mixture, optics).ssim;
         const double mirrored = compareToTarget(test::mirroredImage(mixture, true), optics).ssim;
-        if (reflective) EXPECT_GT(mirrored, as_seen + 0.1);
-        else EXPECT_GT(as_seen, mirrored + 0.1);
+        if (reflective)
+            EXPECT_GT(mirrored, as_seen + 0.1);
+        else
+            EXPECT_GT(as_seen, mirrored + 0.1);
         const GaussianMixture m = readMixture(out / "mixture.json");
         EXPECT_EQ(m.mirrored_for_mirror, reflective);
         EXPECT_EQ(lens.reflective, reflective);

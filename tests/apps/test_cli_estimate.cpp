@@ -20,8 +20,8 @@ TEST(CliEstimate, PassesTimesAndTheLinkWarning) {
     TempDir dir;
     const postproc::Program p = postproc::writeRml1(test::sampleToolpath(), test::egxOptions());
     postproc::writeProgramFiles(dir / "job.rml", p);
-    const auto r = runCaustic("estimate '" + (dir / "job.rml").string() + "' --json '" + (dir / "e.json").string() + "'",
-                              dir.path());
+    const auto r = runCaustic(
+        "estimate '" + (dir / "job.rml").string() + "' --json '" + (dir / "e.json").string() + "'", dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.err.find("pass 'fine': needs"), std::string::npos) << r.err;  // the link cannot keep up
     std::ifstream in(dir / "e.json");

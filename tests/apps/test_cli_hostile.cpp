@@ -69,9 +69,10 @@ class CliHostile : public ::testing::Test {
     void SetUp() override {
         writePicture(dir / "in.png");
         postproc::writeProgramFiles(dir / "job.rml", postproc::writeRml1(test::sampleToolpath(), test::egxOptions()));
-        ASSERT_EQ(runCaustic("patch --mean-mm 1,0 --cov-mm2 0.5,0,0.5 --facets 20 -q -o " + q(dir / "s.pfm"), dir.path())
-                      .exit_code,
-                  0);
+        ASSERT_EQ(
+            runCaustic("patch --mean-mm 1,0 --cov-mm2 0.5,0,0.5 --facets 20 -q -o " + q(dir / "s.pfm"), dir.path())
+                .exit_code,
+            0);
     }
     TempDir dir;
 };
@@ -91,7 +92,8 @@ TEST_F(CliHostile, NonRegularOutputsAreNeverReplaced) {
     EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
     // /dev/null is only looked at here (stat before and after): the refusal comes
     // from the shared check, before anything is opened.
-    struct stat a {}, b {};
+    struct stat a {
+    }, b{};
     ASSERT_EQ(::stat("/dev/null", &a), 0);
     expectRefused(runCaustic("estimate " + q(dir / "job.rml") + " --json /dev/null", dir.path()), "character device",
                   "estimate --json /dev/null");
@@ -144,7 +146,8 @@ TEST_F(CliHostile, NonRegularAndOversizedInputsAreRefusedWithoutBlocking) {
         {"design " + img + out + " --job " + q(dir / "job.toml"), "job.toml: is a directory"},
         {"design " + img + out + " --job " + q(dir / "fifo.toml"), "is a FIFO"},
         {"design " + img + out + " --job " + q(dir / "deep.toml"), "tables nested"},
-        {"send --simulate " + q(dir / "job.rml") + " --journal " + q(dir / "job.toml"), "job.toml: exists and is a directory"},
+        {"send --simulate " + q(dir / "job.rml") + " --journal " + q(dir / "job.toml"),
+         "job.toml: exists and is a directory"},
     };
     for (const auto& [args, fragment] : cases) expectRefused(runCaustic(args, dir.path()), fragment, args);
     EXPECT_TRUE(snapshotOf(dir.path()) == before) << "a file changed, appeared or went";
@@ -160,8 +163,10 @@ TEST_F(CliHostile, ValuesThatCannotMakeALensAreRefusedUpfront) {
         {"design " + q(dir / "tiny.png") + out, "tiny.png: image is 10 x 10 pixels; at least 11 x 11"},
         {"decompose " + q(dir / "tiny.png") + " -o " + q(dir / "m.json"), "at least 11 x 11"},
         {"run " + q(dir / "tiny.png") + out, "at least 11 x 11"},
-        {"decompose " + q(dir / "in.png") + " -o " + q(dir / "m.json") + " --width-mm 1e300", "between 0.01 and 10000, got 1e"},
-        {"decompose " + q(dir / "in.png") + " -o " + q(dir / "m.json") + " --width-mm 1e-300", "between 0.01 and 10000, got 1e"},
+        {"decompose " + q(dir / "in.png") + " -o " + q(dir / "m.json") + " --width-mm 1e300",
+         "between 0.01 and 10000, got 1e"},
+        {"decompose " + q(dir / "in.png") + " -o " + q(dir / "m.json") + " --width-mm 1e-300",
+         "between 0.01 and 10000, got 1e"},
         {"design " + q(dir / "in.png") + out + " --job " + q(dir / "fine.toml"), "samples"},
         {"design " + q(dir / "in.png") + out + " --mixture " + q(dir / "side.json"), "holds a JSON array"},
         {"frobnicate x", "unknown command 'frobnicate'"},
@@ -213,7 +218,8 @@ TEST_F(CliHostile, RunReplacesOnlyARecognisedEarlierRunAndNeverItsInputs) {
         {"run " + img + " -o " + q(dir / "a") + job, "a/run.json: lists no files of a run"},
         {"run " + img + " -o " + q(dir / "b") + job, "notes.txt was not written by the run"},
         {"run " + img + " -o " + q(dir / "c") + job, "lens.rml has changed since the run wrote it"},
-        {"run " + q(dir / "d" / "target.png") + " -o " + q(dir / "d") + job, "target.png: is inside the output directory"},
+        {"run " + q(dir / "d" / "target.png") + " -o " + q(dir / "d") + job,
+         "target.png: is inside the output directory"},
         {"run " + img + " -o " + q(dir / "link") + job, "link: is a symlink"},
     };
     for (const auto& [args, fragment] : cases) expectRefused(runCaustic(args, dir.path()), fragment, args);

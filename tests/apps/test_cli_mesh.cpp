@@ -65,17 +65,16 @@ TEST(CliMesh, BadInputIsRefusedAndNothingIsWritten) {
     test::writeBytes(dir / "file", "x");
     const std::vector<std::string> before = dir.files();
     const std::string s = "mesh " + quoted(surface) + " ";
-    for (const std::string& args :
-         {s + "-o " + quoted(dir / "lens.xyz"),                      // unknown format
-          s + "-o " + quoted(dir / "lens.stl") + " --format step",   // unknown format
-          s + "-o " + quoted(dir / "lens.obj") + " --format stl",    // name and format disagree
-          s + "-o " + quoted(dir / "file" / "lens.stl"),             // the directory cannot be made
-          s + "-o " + quoted(dir / "lens.stl") + " --grid-mm 0",
-          s + "-o " + quoted(dir / "lens.stl") + " --grid-mm -0.1",
-          s + "-o " + quoted(dir / "lens.stl") + " --grid-mm 0.00001",  // too many triangles
-          s + "-o " + quoted(dir / "s.pfm") + " --format stl",       // would overwrite the input
-          s + "-o " + quoted(dir / "lens.stl") + " --report " + quoted(dir / "r.txt"),
-          "mesh " + quoted(dir / "missing.pfm") + " -o " + quoted(dir / "lens.stl")}) {
+    for (const std::string& args : {s + "-o " + quoted(dir / "lens.xyz"),                     // unknown format
+                                    s + "-o " + quoted(dir / "lens.stl") + " --format step",  // unknown format
+                                    s + "-o " + quoted(dir / "lens.obj") + " --format stl",  // name and format disagree
+                                    s + "-o " + quoted(dir / "file" / "lens.stl"),  // the directory cannot be made
+                                    s + "-o " + quoted(dir / "lens.stl") + " --grid-mm 0",
+                                    s + "-o " + quoted(dir / "lens.stl") + " --grid-mm -0.1",
+                                    s + "-o " + quoted(dir / "lens.stl") + " --grid-mm 0.00001",  // too many triangles
+                                    s + "-o " + quoted(dir / "s.pfm") + " --format stl",  // would overwrite the input
+                                    s + "-o " + quoted(dir / "lens.stl") + " --report " + quoted(dir / "r.txt"),
+                                    "mesh " + quoted(dir / "missing.pfm") + " -o " + quoted(dir / "lens.stl")}) {
         const auto r = runCaustic(args, dir.path());
         EXPECT_EQ(r.exit_code, 2) << args;
         EXPECT_EQ(test::countLines(r.err), 1) << args << ": " << r.err;

@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/lens/surface.h"
+#include "caustic/pipeline/plan_files.h"
 #include "caustic/planner/machine.h"
 #include "caustic/planner/toolpath_io.h"
-#include "caustic/pipeline/plan_files.h"
 #include "test_support.h"
 
 namespace caustic {
@@ -37,13 +37,14 @@ Surface dimple() {
 TEST(CliPlan, WritesBothPassesThePlanAndThePreviews) {
     TempDir dir;
     writeSurface(dir / "s.pfm", dimple());
-    const auto r = runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() +
-                                  "' --stock " + kConfigs + "/stock/pmma-50x50x8.toml --tool " + kConfigs +
+    const auto r = runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " +
+                                  kConfigs + "/stock/pmma-50x50x8.toml --tool " + kConfigs +
                                   "/tools/c2-171-010k.toml --machine " + kConfigs + "/machines/egx-600.toml --axis y",
                               dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     std::vector<std::string> files;
-    for (const auto& e : std::filesystem::directory_iterator(dir / "plan")) files.push_back(e.path().filename().string());
+    for (const auto& e : std::filesystem::directory_iterator(dir / "plan"))
+        files.push_back(e.path().filename().string());
     std::sort(files.begin(), files.end());
     EXPECT_EQ(files, (std::vector<std::string>{"draft.ctp", "draft.png", "fine.ctp", "fine.png", "plan.json"}));
     std::ifstream in(dir / "plan" / "plan.json");
@@ -72,9 +73,10 @@ TEST(CliPlan, WritesBothPassesThePlanAndThePreviews) {
 TEST(CliPlan, ARoughingToolRoughsThenTheCutterRestsAndFinishesAndPostsAJob) {
     TempDir dir;
     writeSurface(dir / "s.pfm", dimple());
-    const auto r = runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " +
-                                  kConfigs + "/stock/pmma-50x50x8.toml --rough-tool " + kConfigs + "/tools/flat-3.175mm.toml",
-                              dir.path());
+    const auto r =
+        runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " + kConfigs +
+                       "/stock/pmma-50x50x8.toml --rough-tool " + kConfigs + "/tools/flat-3.175mm.toml",
+                   dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     std::ifstream in(dir / "plan" / "plan.json");
     const nlohmann::json j = nlohmann::json::parse(in);
@@ -89,7 +91,8 @@ TEST(CliPlan, ARoughingToolRoughsThenTheCutterRestsAndFinishesAndPostsAJob) {
     const planner::Toolpath t = pipeline::readPlanToolpath(dir / "plan");
     ASSERT_EQ(t.passes.size(), 3u);
     EXPECT_EQ(planner::toolRuns(t).size(), 2u);
-    const auto post = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "job.rml").string() + "'", dir.path());
+    const auto post =
+        runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "job.rml").string() + "'", dir.path());
     ASSERT_EQ(post.exit_code, 0) << post.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "job.rml"));
     EXPECT_TRUE(std::filesystem::exists(dir / "job.1.rml"));
@@ -141,8 +144,9 @@ TEST(CliTwoToolJob, DryRunsToTheSingleToolFaceWithinAStepAndEstimatesEachProgram
     EXPECT_NE(e["tool_changes"][0]["operator"].get<std::string>().find("put in 'C2-171-010K'"), std::string::npos);
 
     // dry-run: without the end mill's file the job cannot be simulated; with it, both programs in order.
-    r = runCaustic("-q dry-run '" + job + "' -o '" + (dir / "two.pfm").string() + "' --plan '" + (dir / "p2").string() + "'",
-                   dir.path());
+    r = runCaustic(
+        "-q dry-run '" + job + "' -o '" + (dir / "two.pfm").string() + "' --plan '" + (dir / "p2").string() + "'",
+        dir.path());
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("give its tool file with --tool"), std::string::npos) << r.err;
     r = runCaustic("-q dry-run '" + job + "' -o '" + (dir / "two.pfm").string() + "' --plan '" + (dir / "p2").string() +
@@ -176,7 +180,8 @@ TEST(CliPlan, BadInputIsOneLineExitTwoNothingWritten) {
     writeSurface(dir / "wide.pfm", makeSlab(700, 10, 1.0, 3.0));  // 700 mm: wider than the EGX-600
     writeBytes(dir / "tiny.toml", "[stock]\nsize_x_mm = 2\nsize_y_mm = 2\nthickness_mm = 8\n");
     writeBytes(dir / "thin.toml", "[stock]\nsize_x_mm = 50\nsize_y_mm = 50\nthickness_mm = 2.5\n");
-    writeBytes(dir / "fat.toml", "[tool]\nshape = \"flat\"\ntip_diameter_mm = 6\nshank_diameter_mm = 3\nflute_length_mm = 5\n");
+    writeBytes(dir / "fat.toml",
+               "[tool]\nshape = \"flat\"\ntip_diameter_mm = 6\nshank_diameter_mm = 3\nflute_length_mm = 5\n");
     writeBytes(dir / "nocone.toml", "[tool]\nshape = \"cone\"\ntip_diameter_mm = 0.13\nshank_diameter_mm = 4.36\n");
     writeBytes(dir / "zero.toml", "[tool]\ncone_angle_deg = 30\n[fine]\nstepover_mm = 0\n");
     const std::string s = test::quoted(dir / "s.pfm");

@@ -6,12 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include "caustic/core/lens/surface.h"
+#include "caustic/pipeline/plan_files.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/postproc/job_io.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
 #include "postproc/postproc_test_support.h"
-#include "caustic/pipeline/plan_files.h"
 #include "test_support.h"
 
 namespace caustic {
@@ -32,7 +32,8 @@ void writePlan(const TempDir& dir, const planner::Toolpath& t, double table_x_mm
         planner::writeToolpath(dir / "plan" / (pass.name + ".ctp"), one);
         j["toolpaths"].push_back(pass.name + ".ctp");
     }
-    j["stock"] = {{"name", "PMMA 100 x 100 x 10"}, {"size_mm", {100.0, 100.0, 10.0}}, {"table_mm", {table_x_mm, 100.0, 0.0}}};
+    j["stock"] = {
+        {"name", "PMMA 100 x 100 x 10"}, {"size_mm", {100.0, 100.0, 10.0}}, {"table_mm", {table_x_mm, 100.0, 0.0}}};
     if (touch_off_mm) j["touch_off_mm"] = {touch_off_mm->x_mm, touch_off_mm->y_mm, touch_off_mm->z_mm};
     test::writeBytes(dir / "plan" / "plan.json", j.dump(2));
 }
@@ -42,7 +43,8 @@ TEST(CliPost, BothLanguagesRoundTripAndCarryTheirPasses) {
     const planner::Toolpath t = test::sampleToolpath();
     writePlan(dir, t);
     for (const std::string name : {"job.rml", "job.nc"}) {
-        const auto r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / name).string() + "'", dir.path());
+        const auto r =
+            runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / name).string() + "'", dir.path());
         ASSERT_EQ(r.exit_code, 0) << r.err;
         const postproc::Language lang = postproc::languageOfFile(name);
         postproc::ParsedProgram parsed = postproc::readProgramFile(dir / name, lang);
@@ -57,9 +59,11 @@ TEST(CliPost, BothLanguagesRoundTripAndCarryTheirPasses) {
     EXPECT_NE(test::readBytes(dir / "job.rml").find("Z1000,1000,"), std::string::npos);
     EXPECT_NE(test::readBytes(dir / "job.nc").find("G21 G90 G94"), std::string::npos);
     // --format must agree with the name; --compact leaves the newlines out.
-    auto r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "x.nc").string() + "' --format rml", dir.path());
+    auto r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "x.nc").string() + "' --format rml",
+                        dir.path());
     EXPECT_EQ(r.exit_code, 2);
-    r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "c.rml").string() + "' --compact", dir.path());
+    r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / "c.rml").string() + "' --compact",
+                   dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(test::readBytes(dir / "c.rml").find('\n'), std::string::npos);
 }
@@ -73,7 +77,8 @@ TEST(CliPost, ATwoToolPlanIsAJobOfOneSafeProgramPerTool) {
     const planner::Point3 touch{60.0, 40.0, 0.0};
     writePlan(dir, t, 100.0, touch);
     for (const std::string ext : {"rml", "nc"}) {
-        const auto r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / ("job." + ext)).string() + "'", dir.path());
+        const auto r = runCaustic("post '" + (dir / "plan").string() + "' -o '" + (dir / ("job." + ext)).string() + "'",
+                                  dir.path());
         ASSERT_EQ(r.exit_code, 0) << r.err;
         EXPECT_FALSE(std::filesystem::exists(dir / ("job." + ext)));
         const postproc::Job job = postproc::readJobFile(dir / "job.job.json");
@@ -109,7 +114,8 @@ TEST(CliPost, ATwoToolPlanIsAJobOfOneSafeProgramPerTool) {
             single.passes = {t.passes[k]};
             single.passes[0].tool.clear();
             writePlan(one, single);
-            const auto r1 = runCaustic("post '" + (one / "plan").string() + "' -o '" + (one / ("p." + ext)).string() + "'", one.path());
+            const auto r1 = runCaustic(
+                "post '" + (one / "plan").string() + "' -o '" + (one / ("p." + ext)).string() + "'", one.path());
             ASSERT_EQ(r1.exit_code, 0) << r1.err;
             EXPECT_EQ(test::readBytes(prog), test::readBytes(one / ("p." + ext))) << prog;
         }
@@ -117,7 +123,8 @@ TEST(CliPost, ATwoToolPlanIsAJobOfOneSafeProgramPerTool) {
     // Without a touch-off point the change cannot be made safely: refused, nothing written.
     TempDir bare;
     writePlan(bare, t);
-    const auto r = runCaustic("post '" + (bare / "plan").string() + "' -o '" + (bare / "job.rml").string() + "'", bare.path());
+    const auto r =
+        runCaustic("post '" + (bare / "plan").string() + "' -o '" + (bare / "job.rml").string() + "'", bare.path());
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("no touch-off point"), std::string::npos) << r.err;
     EXPECT_EQ(test::countLines(r.err), 1) << r.err;
@@ -158,9 +165,10 @@ TEST(CliPost, PlanThenPostRoundTrips) {
     s.base_thickness_mm = 2.0;
     writeSurface(dir / "s.pfm", s);
     const std::string configs = std::string(CAUSTIC_SOURCE_DIR) + "/configs";
-    auto r = runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " + configs +
-                            "/stock/pmma-50x50x8.toml --tool " + configs + "/tools/c2-171-010k.toml --no-simulate",
-                        dir.path());
+    auto r =
+        runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " + configs +
+                       "/stock/pmma-50x50x8.toml --tool " + configs + "/tools/c2-171-010k.toml --no-simulate",
+                   dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const planner::Toolpath planned = pipeline::readPlanToolpath(dir / "plan");
     for (const std::string name : {"job.rml", "job.nc"}) {

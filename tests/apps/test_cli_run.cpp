@@ -9,8 +9,8 @@
 #include <regex>
 
 #include "caustic/core/io/file_manifest.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/lens/surface.h"
+#include "caustic/core/util/error.h"
 #include "caustic/pipeline/run.h"
 #include "test_support.h"
 
@@ -57,16 +57,37 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
                                   q(kSource + "/configs/jobs/small.toml") + " -q",
                               dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_EQ(r.err, "");  // --quiet: nothing but errors
+    EXPECT_EQ(r.err, "");                                       // --quiet: nothing but errors
     EXPECT_EQ(dir.files(), (std::vector<std::string>{"out"}));  // no staging directory left behind
     EXPECT_FALSE(std::filesystem::exists(out / "stale.txt"));
-    for (const char* f : {"index.html", "run.json", "job.rml", "job.rml.json", "job.nc", "job.nc.json",
-                          "estimate-rml.json", "estimate-gcode.json", "milled.pfm", "milled.json", "milled-surface.pfm",
-                          "milled-surface.json", "design/surface.pfm", "design/metrics.json", "design/anneal.json",
-                          "design/mixture.json", "design/caustic.png", "plan/plan.json", "plan/fine.ctp",
-                          "plan/draft.png", "report/em.svg", "report/anneal.svg", "report/heightmap-scale.svg",
-                          "report/relief.png", "report/heightmap.png", "report/milled-caustic.png",
-                          "report/source-caustic.png", "report/source-milled-caustic.png"})
+    for (const char* f : {"index.html",
+                          "run.json",
+                          "job.rml",
+                          "job.rml.json",
+                          "job.nc",
+                          "job.nc.json",
+                          "estimate-rml.json",
+                          "estimate-gcode.json",
+                          "milled.pfm",
+                          "milled.json",
+                          "milled-surface.pfm",
+                          "milled-surface.json",
+                          "design/surface.pfm",
+                          "design/metrics.json",
+                          "design/anneal.json",
+                          "design/mixture.json",
+                          "design/caustic.png",
+                          "plan/plan.json",
+                          "plan/fine.ctp",
+                          "plan/draft.png",
+                          "report/em.svg",
+                          "report/anneal.svg",
+                          "report/heightmap-scale.svg",
+                          "report/relief.png",
+                          "report/heightmap.png",
+                          "report/milled-caustic.png",
+                          "report/source-caustic.png",
+                          "report/source-milled-caustic.png"})
         EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
     for (const char* f : {"0.8", "0.9", "1.0", "1.1", "1.2"})
         EXPECT_TRUE(std::filesystem::exists(out / ("report/focus-" + std::string(f) + ".png"))) << f;
@@ -83,8 +104,8 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
         ++pictures;
     }
     EXPECT_GE(pictures, 20);
-    for (const char* needle : {"log-likelihood per iteration", "energy per sweep", "Figure 13", "link-rate check", "Checks",
-                               "inside the envelope", "deep enough to mill", "lens fits the stock",
+    for (const char* needle : {"log-likelihood per iteration", "energy per sweep", "Figure 13", "link-rate check",
+                               "Checks", "inside the envelope", "deep enough to mill", "lens fits the stock",
                                "As milled, in sunlight (0.53\u00b0): SSIM"})
         EXPECT_NE(html.find(needle), std::string::npos) << needle;
 
@@ -124,7 +145,8 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
         for (int i = 0; i < milled.nx; ++i) {
             const Eigen::Vector2d p = milled.sampleMm(i, jj);
             const double t = sampleSurface(design, p.x(), p.y()).t_mm;
-            const Eigen::Vector2d mirror(p.x(), design.origin_mm.y() + design.heightMm() - (p.y() - design.origin_mm.y()));
+            const Eigen::Vector2d mirror(p.x(),
+                                         design.origin_mm.y() + design.heightMm() - (p.y() - design.origin_mm.y()));
             m.push_back(milled.at(i, jj));
             same.push_back(t);
             flipped.push_back(sampleSurface(design, mirror.x(), mirror.y()).t_mm);
@@ -132,9 +154,10 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
             mean_residual += (milled.at(i, jj) - t) / (static_cast<double>(milled.nx) * milled.ny);
         }
     const double c_same = correlation(m, same), c_flipped = correlation(m, flipped);
-    std::printf("as milled: correlation %.3f with the design, %.3f with its mirror image; %d of %zu samples thinner; "
-                "mean residual %.4f mm\n",
-                c_same, c_flipped, thinner, m.size(), mean_residual);
+    std::printf(
+        "as milled: correlation %.3f with the design, %.3f with its mirror image; %d of %zu samples thinner; "
+        "mean residual %.4f mm\n",
+        c_same, c_flipped, thinner, m.size(), mean_residual);
     EXPECT_GT(c_same, 0.9);
     EXPECT_GT(c_same, c_flipped + 0.2);
     // Thinner only where the dry run's 0.05 mm grid meets the steps at the patch borders: the

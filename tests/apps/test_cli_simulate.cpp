@@ -12,10 +12,10 @@
 
 #include "caustic/core/decomposition/gaussian_mixture.h"
 #include "caustic/core/io/image_io.h"
-#include "caustic/core/simulation/metrics.h"
 #include "caustic/core/io/pfm.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/core/lens/target.h"
+#include "caustic/core/simulation/metrics.h"
 #include "test_support.h"
 
 namespace caustic {
@@ -51,8 +51,8 @@ class CliSimulatePatch : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
         dir_ = new TempDir;
-        const auto r = runCaustic("patch --mean-mm 5,-3 --cov-mm2 1.44,0.3,0.36 -q -o " + quoted(*dir_ / "p.pfm"),
-                                  dir_->path());
+        const auto r =
+            runCaustic("patch --mean-mm 5,-3 --cov-mm2 1.44,0.3,0.36 -q -o " + quoted(*dir_ / "p.pfm"), dir_->path());
         ASSERT_EQ(r.exit_code, 0) << r.err;
     }
     static void TearDownTestSuite() {
@@ -196,10 +196,10 @@ TEST(CliSimulate, TargetOnASlabWritesTheMetrics) {
     TempDir dir;
     Surface slab = makeSlab(64, 64, 0.1, 2.0, Eigen::Vector2d(-3.2, -3.2));
     writeSurface(dir / "slab.pfm", slab);
-    const auto r = runCaustic("simulate " + quoted(dir / "slab.pfm") + " -o " + quoted(dir / "out/c.png") +
-                                  " --target '" + kCamera + "' --metrics " + quoted(dir / "out/m.json") +
-                                  " --photons 300000 -q",
-                              dir.path());
+    const auto r =
+        runCaustic("simulate " + quoted(dir / "slab.pfm") + " -o " + quoted(dir / "out/c.png") + " --target '" +
+                       kCamera + "' --metrics " + quoted(dir / "out/m.json") + " --photons 300000 -q",
+                   dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const nlohmann::json j = readJson(dir / "out/m.json");
     ASSERT_TRUE(j.contains("metrics"));
@@ -300,7 +300,8 @@ TEST_F(CliSimulateBadInput, TheOutputs) {
     EXPECT_EQ(test::countLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("PNG"), std::string::npos) << r.err;
     // Over the input's own files.
-    const auto over = runCaustic("simulate " + quoted(dir / "slab.pfm") + " -o " + quoted(dir / "slab.png"), dir.path());
+    const auto over =
+        runCaustic("simulate " + quoted(dir / "slab.pfm") + " -o " + quoted(dir / "slab.png"), dir.path());
     EXPECT_EQ(over.exit_code, 2);
     EXPECT_EQ(test::countLines(over.err), 1) << over.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "out"));

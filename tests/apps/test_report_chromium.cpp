@@ -88,7 +88,8 @@ TEST(ReportInChromium, TheDemoCommandOnTheSmallJobRendersEveryPictureCleanly) {
                "window.addEventListener('load', function () { var i = document.querySelector('img');"
                "document.body.setAttribute('data-images', i.complete && i.naturalWidth > 0 ? 'ok' : 'failed 1'); });"
                "</script></body></html>");
-    ASSERT_EQ(chromium(browser, dir, dir / "broken.html", "--dump-dom", dir / "broken-dom.html", dir / "broken-log.txt"), 0);
+    ASSERT_EQ(
+        chromium(browser, dir, dir / "broken.html", "--dump-dom", dir / "broken-dom.html", dir / "broken-log.txt"), 0);
     EXPECT_NE(readBytes(dir / "broken-dom.html").find("data-images=\"failed 1\""), std::string::npos);
     EXPECT_EQ(consoleLines(readBytes(dir / "broken-log.txt")).size(), 1u) << readBytes(dir / "broken-log.txt");
 

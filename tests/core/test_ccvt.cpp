@@ -7,8 +7,8 @@
 #include <numbers>
 
 #include "caustic/core/decomposition/ccvt.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/decomposition/point_grid.h"
+#include "caustic/core/util/error.h"
 #include "caustic/core/util/rng.h"
 
 namespace caustic {

@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/image_io.h"
+#include "caustic/core/util/error.h"
 #include "test_support.h"
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION
@@ -70,8 +70,8 @@ TEST(ImageIo, Grey16KeepsItsPrecision) {
 TEST(ImageIo, GreyAlphaCompositesOverBlack) {
     TempDir dir;
     const Image img = loadBytes(dir, makePng(2, 1, 8, 4, bytes({255, 0, 255, 51})));
-    EXPECT_FLOAT_EQ(img.at(0, 0), 0.0f);              // white but transparent
-    EXPECT_NEAR(img.at(1, 0), 51 / 255.0, 1e-6);     // white at 20 % coverage
+    EXPECT_FLOAT_EQ(img.at(0, 0), 0.0f);          // white but transparent
+    EXPECT_NEAR(img.at(1, 0), 51 / 255.0, 1e-6);  // white at 20 % coverage
 }
 
 TEST(ImageIo, RgbUsesRec709Weights) {
@@ -114,7 +114,8 @@ TEST(ImageIo, Jpeg) {
     const Image img = loadLuminance(path);
     ASSERT_EQ(img.width, 16);
     ASSERT_EQ(img.height, 16);
-    for (float v : img.pixels) EXPECT_NEAR(v, srgbToLinear(128 / 255.0), srgbToLinear(129 / 255.0) - srgbToLinear(128 / 255.0));
+    for (float v : img.pixels)
+        EXPECT_NEAR(v, srgbToLinear(128 / 255.0), srgbToLinear(129 / 255.0) - srgbToLinear(128 / 255.0));
 }
 
 TEST(ImageIo, PngRoundTrips) {
@@ -150,12 +151,15 @@ TEST(ImageIo, Grey8CarriesItsScale) {
     const std::size_t at = png.find("pHYs");
     ASSERT_NE(at, std::string::npos);
     const auto byte = [&](std::size_t n) { return static_cast<unsigned>(static_cast<unsigned char>(png[at + 4 + n])); };
-    const auto be32 = [&](std::size_t n) { return (byte(n) << 24) | (byte(n + 1) << 16) | (byte(n + 2) << 8) | byte(n + 3); };
+    const auto be32 = [&](std::size_t n) {
+        return (byte(n) << 24) | (byte(n + 1) << 16) | (byte(n + 2) << 8) | byte(n + 3);
+    };
     EXPECT_EQ(be32(0), 10000u);
     EXPECT_EQ(be32(4), 10000u);
     EXPECT_EQ(byte(8), 1u);  // the metre
     const Image back = loadLuminance(dir / "scaled.png");
-    for (std::size_t i = 0; i < display.pixels.size(); ++i) EXPECT_NEAR(linearToSrgb(back.pixels[i]), display.pixels[i], 0.5 / 255 + 1e-6);
+    for (std::size_t i = 0; i < display.pixels.size(); ++i)
+        EXPECT_NEAR(linearToSrgb(back.pixels[i]), display.pixels[i], 0.5 / 255 + 1e-6);
     EXPECT_EQ(encodePngGrey8(display).find("pHYs"), std::string::npos);  // no scale: no chunk
     EXPECT_THROW(writePngGrey8(dir / "bad.png", display, -1.0), InputError);
     EXPECT_THROW(writePngGrey8(dir / "bad.png", display, std::nan("")), InputError);
@@ -224,8 +228,9 @@ TEST(ImageIoBadInput, TooSmallForTheTargetRefusedFromTheHeader) {
     ImageLoadOptions o;
     o.min_side_px = 11;
     o.why_min_side = "the SSIM window";
-    EXPECT_NE(test::inputErrorOf([&] { loadLuminance(dir / "small.png", o); })
-                  .find("small.png: image is 10 x 40 pixels; at least 11 x 11 are needed (the SSIM window)"),
+    EXPECT_NE(test::inputErrorOf([&] {
+                  loadLuminance(dir / "small.png", o);
+              }).find("small.png: image is 10 x 40 pixels; at least 11 x 11 are needed (the SSIM window)"),
               std::string::npos);
 }
 

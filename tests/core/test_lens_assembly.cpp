@@ -3,9 +3,9 @@
 #include <numeric>
 
 #include "caustic/core/lens/annealing.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/lens/lens_assembly.h"
 #include "caustic/core/lens/patch_grid.h"
+#include "caustic/core/util/error.h"
 #include "caustic/core/util/rng.h"
 
 using namespace caustic;
@@ -81,7 +81,8 @@ TEST(Annealing, EnergyIsEquationSixAndNeverEndsAboveItsStart) {
     const AnnealResult r = anneal(grid, means, start, std::vector<double>(64, 3.0), optics, ao);
     ASSERT_EQ(r.energy.size(), 301u);
     std::vector<Eigen::Vector2d> final_g(64);
-    for (int c = 0; c < 64; ++c) ASSERT_TRUE(proxyGradient(grid.centreMm(c), 3.0, means[r.kernel_of_cell[c]], optics, final_g[c]));
+    for (int c = 0; c < 64; ++c)
+        ASSERT_TRUE(proxyGradient(grid.centreMm(c), 3.0, means[r.kernel_of_cell[c]], optics, final_g[c]));
     EXPECT_NEAR(r.energy.back(), arrangementEnergy(grid, final_g, ao), 1e-12 * r.energy.front());
     EXPECT_LT(r.energy.back(), 0.3 * r.energy.front());
     for (std::size_t k = 1; k < r.temperature.size(); ++k) EXPECT_LT(r.temperature[k], r.temperature[k - 1]);
@@ -116,11 +117,13 @@ TEST(Heights, ProxiesMeetAtTheirEdgeMidpointsAndKeepTheBase) {
         lowest = std::min(lowest, h.thickness_mm[c] - 0.5 * a * (std::abs(g.x()) + std::abs(g.y())));
         if (c % grid.cols + 1 < grid.cols) {
             const Eigen::Vector2d g2 = h.gradients[c + 1];
-            worst = std::max(worst, std::abs(h.thickness_mm[c] + 0.5 * a * g.x() - (h.thickness_mm[c + 1] - 0.5 * a * g2.x())));
+            worst = std::max(
+                worst, std::abs(h.thickness_mm[c] + 0.5 * a * g.x() - (h.thickness_mm[c + 1] - 0.5 * a * g2.x())));
         }
         if (c / grid.cols + 1 < grid.rows) {
             const Eigen::Vector2d g2 = h.gradients[c + grid.cols];
-            worst = std::max(worst, std::abs(h.thickness_mm[c] + 0.5 * a * g.y() - (h.thickness_mm[c + grid.cols] - 0.5 * a * g2.y())));
+            worst = std::max(worst, std::abs(h.thickness_mm[c] + 0.5 * a * g.y() -
+                                             (h.thickness_mm[c + grid.cols] - 0.5 * a * g2.y())));
         }
     }
     EXPECT_NEAR(lowest, 2.0, 1e-9);
@@ -132,7 +135,8 @@ TEST(Heights, ProxiesMeetAtTheirEdgeMidpointsAndKeepTheBase) {
 TEST(Assembly, BadOptionsAreRefused) {
     GaussianMixture mix;
     mix.width_mm = mix.height_mm = 5.6;
-    for (int k = 0; k < 4; ++k) mix.gaussians.push_back({0.25, {1.4 + 2.8 * (k % 2), 1.4 + 2.8 * (k / 2)}, Eigen::Matrix2d::Identity()});
+    for (int k = 0; k < 4; ++k)
+        mix.gaussians.push_back({0.25, {1.4 + 2.8 * (k % 2), 1.4 + 2.8 * (k / 2)}, Eigen::Matrix2d::Identity()});
     AssemblyOptions o;
     o.pixel_mm = 0.3;  // does not divide 2.8
     EXPECT_THROW(assembleLens(mix, o), InputError);

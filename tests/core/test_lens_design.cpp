@@ -2,10 +2,10 @@
 #include <gtest/gtest.h>
 
 #include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/decomposition/mixture_render.h"
 #include "caustic/core/io/image_io.h"
 #include "caustic/core/lens/lens_assembly.h"
 #include "caustic/core/simulation/metrics.h"
-#include "caustic/core/decomposition/mixture_render.h"
 #include "caustic/core/simulation/photon_tracer.h"
 #include "test_support.h"
 
@@ -59,7 +59,8 @@ TEST(LensDesign, TheLetterFComesOutAnF) {
     const double same = compareToTarget(lens.render, lens.trace.irradiance).ssim;
     const double mirrored = compareToTarget(test::mirroredImage(lens.render, true), lens.trace.irradiance).ssim;
     const double upside_down = compareToTarget(test::mirroredImage(lens.render, false), lens.trace.irradiance).ssim;
-    std::printf("SSIM against the mixture %.3f, its mirror image %.3f, upside down %.3f\n", same, mirrored, upside_down);
+    std::printf("SSIM against the mixture %.3f, its mirror image %.3f, upside down %.3f\n", same, mirrored,
+                upside_down);
     EXPECT_GT(same, 0.6);
     EXPECT_GT(same, mirrored + 0.2);
     EXPECT_GT(same, upside_down + 0.15);

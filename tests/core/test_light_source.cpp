@@ -48,8 +48,8 @@ TEST(LightSource, TheSunWidensAFlatWindowsSpotByItsDisc) {
     const TraceResult r = tracePhotons(s, o);
     // Energy: every photon's power in one bin, and all on this wall.
     const PhotonAccounting& a = r.accounting;
-    EXPECT_NEAR(a.on_image_power + a.off_image_power + a.total_internal_reflection_power + a.lost_power,
-                a.traced_power, 1e-9 * a.traced_power);
+    EXPECT_NEAR(a.on_image_power + a.off_image_power + a.total_internal_reflection_power + a.lost_power, a.traced_power,
+                1e-9 * a.traced_power);
     EXPECT_NEAR(a.on_image_power, 100.0, 0.01);
     EXPECT_EQ(a.off_image + a.total_internal_reflection, 0);
     // Moments: the square's W^2 / 12 plus a uniform disc's rho^2 / 4.
@@ -128,7 +128,7 @@ TEST(LightSource, AMicropatchUnderTheSunKeepsItsMeanAndGrowsByTheDisc) {
 
 TEST(LightSource, AngularDiameterFromSizeAndDistance) {
     EXPECT_NEAR(sourceAngularDiameterDeg(1392e3 * 1e3, 149.6e6 * 1e3), 0.533, 0.001);  // the sun
-    EXPECT_NEAR(sourceAngularDiameterDeg(20.0, 2000.0), 0.573, 0.001);               // a 20 mm lamp at 2 m
+    EXPECT_NEAR(sourceAngularDiameterDeg(20.0, 2000.0), 0.573, 0.001);                 // a 20 mm lamp at 2 m
     EXPECT_EQ(sourceAngularDiameterDeg(0.0, 100.0), 0.0);
     EXPECT_THROW(sourceAngularDiameterDeg(-1.0, 100.0), InputError);
     EXPECT_THROW(sourceAngularDiameterDeg(1.0, 0.0), InputError);

@@ -111,9 +111,11 @@ TEST(MeshExport, NormalsPointOutOfTheGlass) {
         const Eigen::Vector3f a = sm.mesh.vertices[t[0]], b = sm.mesh.vertices[t[1]], c = sm.mesh.vertices[t[2]];
         const Eigen::Vector3f n = (b - a).cross(c - a).normalized();
         const Eigen::Vector3f centroid = (a + b + c) / 3.0f;
-        if (centroid.z() == 0.0f) up += n.z() > 0.999f;        // the flat face
-        else if (std::abs(centroid.z() + 2.0f) < 1e-6f) down += n.z() < -0.999f;  // the milled face
-        else {                                                 // the walls: outward from the centre
+        if (centroid.z() == 0.0f)
+            up += n.z() > 0.999f;  // the flat face
+        else if (std::abs(centroid.z() + 2.0f) < 1e-6f)
+            down += n.z() < -0.999f;  // the milled face
+        else {                        // the walls: outward from the centre
             const Eigen::Vector2f out = centroid.head<2>() - Eigen::Vector2f(2.5f, 2.5f);
             side += std::abs(n.z()) < 1e-6f && n.head<2>().dot(out) > 0.0f;
         }
@@ -208,9 +210,8 @@ TEST(MeshExport, DeviationOfASpikeTheGridMisses) {
 // in the milled triangles by barycentric coordinates, brute force.
 TEST(MeshExport, DeviationMatchesABruteForceSearch) {
     const Bump bump{6.0, 5.0, 1.0, 0.8};
-    const Surface s = sampled(60, 50, 0.1, Eigen::Vector2d(1.0, -2.0), [&](double x, double y) {
-        return bump(x - 1.0, y + 2.0) + 0.05 * (x - 1.0);
-    });
+    const Surface s = sampled(60, 50, 0.1, Eigen::Vector2d(1.0, -2.0),
+                              [&](double x, double y) { return bump(x - 1.0, y + 2.0) + 0.05 * (x - 1.0); });
     const SurfaceMesh sm = meshSurface(s, onGrid(0.45));
     const TriangleMesh& m = sm.mesh;
     double worst = 0.0, sq = 0.0;
@@ -258,9 +259,8 @@ class MeshFiles : public ::testing::TestWithParam<RoundTrip> {};
 TEST_P(MeshFiles, ReadBackHasTheSameTrianglesAndBounds) {
     TempDir dir;
     const Bump bump{8.0, 6.0};
-    const Surface s = sampled(160, 120, 0.05, Eigen::Vector2d(-4.0, -3.0), [&](double x, double y) {
-        return bump(x + 4.0, y + 3.0);
-    });
+    const Surface s = sampled(160, 120, 0.05, Eigen::Vector2d(-4.0, -3.0),
+                              [&](double x, double y) { return bump(x + 4.0, y + 3.0); });
     MeshOptions o;
     o.grid_mm = 0.25;
     o.binary = GetParam().binary;
@@ -320,17 +320,14 @@ TEST(MeshExport, BadInputWritesNothing) {
     // A parent that cannot be a directory (a file is in the way).
     test::writeBytes(dir / "file", "x");
     EXPECT_NE(message([&] { exportMesh(s, dir / "file" / "lens.stl"); }).find("lens.stl"), std::string::npos);
-    EXPECT_NE(message([&] { exportMesh(s, dir / "lens.stl", onGrid(0.0)); }).find("grid_mm"),
-              std::string::npos);
-    EXPECT_NE(message([&] { exportMesh(s, dir / "lens.stl", onGrid(1e-4)); }).find("triangles"),
-              std::string::npos);
+    EXPECT_NE(message([&] { exportMesh(s, dir / "lens.stl", onGrid(0.0)); }).find("grid_mm"), std::string::npos);
+    EXPECT_NE(message([&] { exportMesh(s, dir / "lens.stl", onGrid(1e-4)); }).find("triangles"), std::string::npos);
     // No glass at all, and glass that runs out at the rim (the samples are all
     // positive, the interpolant extrapolated to the edge is not).
     EXPECT_NE(message([&] { exportMesh(makeSlab(20, 20, 0.1, 0.0), dir / "lens.stl"); }).find("thickness"),
               std::string::npos);
     const Surface thin = sampled(10, 10, 1.0, Eigen::Vector2d::Zero(), [](double x, double) { return 0.1 * x - 0.03; });
-    EXPECT_NE(message([&] { exportMesh(thin, dir / "lens.stl", onGrid(1.0)); }).find("thickness"),
-              std::string::npos);
+    EXPECT_NE(message([&] { exportMesh(thin, dir / "lens.stl", onGrid(1.0)); }).find("thickness"), std::string::npos);
     Surface nan = s;
     nan.at(3, 4) = std::numeric_limits<float>::quiet_NaN();
     EXPECT_THROW(exportMesh(nan, dir / "lens.stl"), InputError);

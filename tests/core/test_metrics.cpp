@@ -15,9 +15,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "caustic/core/simulation/metrics.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/image.h"
-#include "caustic/core/simulation/metrics.h"
 
 namespace caustic {
 namespace {
@@ -142,8 +142,7 @@ TEST(Psnr, ConstantOffsetIsMinusTwentyLogOffset) {
     // Pixels on a 1/256 grid and offsets that are powers of two (or small
     // multiples): a + d is exact in float, so the MSE is exactly d².
     Image a(17, 9);
-    for (std::size_t i = 0; i < a.pixels.size(); ++i)
-        a.pixels[i] = static_cast<float>(i % 128) / 256.0f;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) a.pixels[i] = static_cast<float>(i % 128) / 256.0f;
     for (const float d : {0.5f, 0.125f, 0.09375f, 1.0f / 1024.0f}) {
         Image b = a;
         for (float& v : b.pixels) v += d;
@@ -229,8 +228,7 @@ TEST(MetricsCompareToTarget, MatchesFluxThenPsnrLinearThenSsimDisplay) {
         normalised.pixels[i] = static_cast<float>(p.result.pixels[i] * factor);
     const ImageComparison got = compareToTarget(p.target, p.result);
     EXPECT_EQ(got.psnr_db, psnr(p.target, normalised, peak));
-    EXPECT_EQ(got.ssim,
-              ssim(encodeForDisplay(p.target, peak), encodeForDisplay(normalised, peak)));
+    EXPECT_EQ(got.ssim, ssim(encodeForDisplay(p.target, peak), encodeForDisplay(normalised, peak)));
 }
 
 TEST(MetricsCompareToTarget, ADimmerExactCopyIsPerfect) {

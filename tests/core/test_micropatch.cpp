@@ -8,9 +8,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/lens/gradient_integration.h"
 #include "caustic/core/lens/micropatch.h"
+#include "caustic/core/util/error.h"
 #include "caustic/core/util/rng.h"
 
 namespace caustic {
@@ -99,7 +99,7 @@ TEST(Micropatch, FlatFaceEntrySatisfiesSnell) {
     const Eigen::Vector3d f = flatFaceEntry(light, g, 1.49);
     EXPECT_EQ(f.z(), 0.0);
     const Eigen::Vector3d in = (f - light).normalized(), inside = (g - f).normalized();
-    EXPECT_NEAR(in.head<2>().norm(), 1.49 * inside.head<2>().norm(), 1e-12);  // sin(air) = ior sin(glass)
+    EXPECT_NEAR(in.head<2>().norm(), 1.49 * inside.head<2>().norm(), 1e-12);                // sin(air) = ior sin(glass)
     EXPECT_NEAR(in.head<2>().normalized().dot(inside.head<2>().normalized()), 1.0, 1e-12);  // one plane
     const Eigen::Vector3d below = flatFaceEntry(Eigen::Vector3d(1.0, 2.0, 500.0), g, 1.49);
     EXPECT_NEAR((below - Eigen::Vector3d(1.0, 2.0, 0.0)).norm(), 0.0, 1e-12);
@@ -195,7 +195,7 @@ TEST(Micropatch, TheSameGeometryInMetresGivesTheSameLens) {
 
 TEST(MicropatchBadInput, RefusesWhatNoPatchCanDo) {
     const Eigen::Vector2d c = Eigen::Vector2d::Zero();
-    EXPECT_THROW(designMicropatch(kernel(0, 0, 1.0, 2.0, 1.0), c, {}), InputError);   // not positive definite
+    EXPECT_THROW(designMicropatch(kernel(0, 0, 1.0, 2.0, 1.0), c, {}), InputError);  // not positive definite
     EXPECT_THROW(designMicropatch(kernel(0, 0, -1.0, 0.0, 1.0), c, {}), InputError);
     MicropatchOptions o;
     o.distance_mm = 0.0;

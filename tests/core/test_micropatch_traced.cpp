@@ -81,25 +81,24 @@ Eigen::Matrix2d prototypeCov() {
     return m;
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Kernels, TracedPatch,
-    ::testing::Values(
-        // docs/optics.md §4's prototype.
-        Case{"prototype", Eigen::Vector2d(5.0, -3.0), prototypeCov()},
-        Case{"isotropic", Eigen::Vector2d(2.0, 1.0), Eigen::Matrix2d::Identity()},
-        Case{"anisotropic 4:1 at 30 degrees", Eigen::Vector2d(-3.0, 4.0), rotated(2.0, 0.5, 30.0)},
-        Case{"40 mm off-axis", Eigen::Vector2d(40.0, 0.0), rotated(1.2, 0.8, -20.0)},
-        Case{"reflective", Eigen::Vector2d(3.0, -2.0), rotated(1.0, 0.7, 45.0), true},
-        Case{"point light at 2 m", Eigen::Vector2d(5.0, -3.0), prototypeCov(), false, true,
-             Eigen::Vector3d(150.0, -80.0, 2000.0)},
-        Case{"reflective, point light at 2 m", Eigen::Vector2d(-4.0, 2.0), rotated(1.1, 0.6, 10.0), true, true,
-             Eigen::Vector3d(-60.0, 40.0, 2000.0)}),
-    [](const ::testing::TestParamInfo<Case>& info) {
-        std::string name = info.param.name;
-        for (char& ch : name)
-            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-        return name;
-    });
+INSTANTIATE_TEST_SUITE_P(Kernels, TracedPatch,
+                         ::testing::Values(
+                             // docs/optics.md §4's prototype.
+                             Case{"prototype", Eigen::Vector2d(5.0, -3.0), prototypeCov()},
+                             Case{"isotropic", Eigen::Vector2d(2.0, 1.0), Eigen::Matrix2d::Identity()},
+                             Case{"anisotropic 4:1 at 30 degrees", Eigen::Vector2d(-3.0, 4.0), rotated(2.0, 0.5, 30.0)},
+                             Case{"40 mm off-axis", Eigen::Vector2d(40.0, 0.0), rotated(1.2, 0.8, -20.0)},
+                             Case{"reflective", Eigen::Vector2d(3.0, -2.0), rotated(1.0, 0.7, 45.0), true},
+                             Case{"point light at 2 m", Eigen::Vector2d(5.0, -3.0), prototypeCov(), false, true,
+                                  Eigen::Vector3d(150.0, -80.0, 2000.0)},
+                             Case{"reflective, point light at 2 m", Eigen::Vector2d(-4.0, 2.0), rotated(1.1, 0.6, 10.0),
+                                  true, true, Eigen::Vector3d(-60.0, 40.0, 2000.0)}),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                             std::string name = info.param.name;
+                             for (char& ch : name)
+                                 if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                             return name;
+                         });
 
 TEST(TracedPatch, TheOpenLoopDesignFallsShortAndTheCorrectionMends) {
     // The paper's open-loop patch for a 4:1 kernel at 30 degrees throws a

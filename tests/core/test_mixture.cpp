@@ -5,9 +5,9 @@
 
 #include <cmath>
 
-#include "caustic/core/util/error.h"
-#include "caustic/core/io/mixture_io.h"
 #include "caustic/core/decomposition/mixture_render.h"
+#include "caustic/core/io/mixture_io.h"
+#include "caustic/core/util/error.h"
 #include "test_support.h"
 
 namespace caustic {

@@ -16,9 +16,9 @@
 
 #include <Eigen/LU>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/lens/micropatch.h"
 #include "caustic/core/simulation/photon_tracer.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic {
 namespace {
@@ -533,8 +533,8 @@ TEST_P(PhotonTracerModes, PointLightOffASteepMirrorMarchesToTheRightPoint) {
     // Preimage of the footprint's corners: the line from the light through the
     // mirror point (c, -T(c)) meets z = 0.
     std::vector<Eigen::Vector2d> quad;
-    for (const Eigen::Vector2d& c : {Eigen::Vector2d(0, 0), Eigen::Vector2d(w, 0), Eigen::Vector2d(w, hgt),
-                                    Eigen::Vector2d(0, hgt)}) {
+    for (const Eigen::Vector2d& c :
+         {Eigen::Vector2d(0, 0), Eigen::Vector2d(w, 0), Eigen::Vector2d(w, hgt), Eigen::Vector2d(0, hgt)}) {
         const Eigen::Vector3d m(c.x(), c.y(), -(t0 + slope * c.x()));
         quad.push_back((light + (m - light) * (light.z() / (light.z() - m.z()))).head<2>());
     }
@@ -546,9 +546,8 @@ TEST_P(PhotonTracerModes, PointLightOffASteepMirrorMarchesToTheRightPoint) {
         ref.add(dw * weight(a), land(a));
     });
     double traced = 0.0;
-    integrateRectangle(0, w, 0, hgt, 4, 16, [&](double x, double y, double dw) {
-        traced += dw * weight(Eigen::Vector3d(x, y, 0));
-    });
+    integrateRectangle(0, w, 0, hgt, 4, 16,
+                       [&](double x, double y, double dw) { traced += dw * weight(Eigen::Vector3d(x, y, 0)); });
 
     const PhotonAccounting& a = r.accounting;
     EXPECT_NEAR(a.traced_power, traced, 1e-6 * traced);
@@ -796,7 +795,8 @@ TEST(PhotonTracer, SmoothNormalsFollowASmoothLens) {
     std::vector<bool> inside(reference.size());
     for (int row = 0; row < wall.ny; ++row)
         for (int col = 0; col < wall.nx; ++col)
-            inside[static_cast<std::size_t>(row) * wall.nx + col] = pixelCentre(wall, col, row).cwiseAbs().maxCoeff() <= 3.5;
+            inside[static_cast<std::size_t>(row) * wall.nx + col] =
+                pixelCentre(wall, col, row).cwiseAbs().maxCoeff() <= 3.5;
 
     ImageDistance dist[2];
     for (SurfaceNormals mode : {SurfaceNormals::bilinear, SurfaceNormals::smooth}) {
@@ -904,9 +904,7 @@ TEST(PhotonTracer, BadInputThrowsInputError) {
     TraceOptions o;
     o.photons = 100;
     EXPECT_NO_THROW(tracePhotons(good, o));
-    auto throws = [&](const Surface& s, const TraceOptions& opt) {
-        EXPECT_THROW(tracePhotons(s, opt), InputError);
-    };
+    auto throws = [&](const Surface& s, const TraceOptions& opt) { EXPECT_THROW(tracePhotons(s, opt), InputError); };
     Surface s = good;
     s.at(3, 4) = std::numeric_limits<float>::quiet_NaN();
     throws(s, o);

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/decomposition/sampling.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic {
 namespace {

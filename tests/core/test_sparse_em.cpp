@@ -11,11 +11,11 @@
 #include <numbers>
 
 #include "caustic/core/decomposition/decompose.h"
-#include "caustic/core/util/error.h"
-#include "caustic/core/io/image_io.h"
-#include "caustic/core/util/rng.h"
 #include "caustic/core/decomposition/sampling.h"
 #include "caustic/core/decomposition/sparse_em.h"
+#include "caustic/core/io/image_io.h"
+#include "caustic/core/util/error.h"
+#include "caustic/core/util/rng.h"
 
 namespace caustic {
 namespace {

@@ -3,14 +3,14 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/pfm.h"
 #include "caustic/core/lens/surface.h"
+#include "caustic/core/util/error.h"
 #include "test_support.h"
 
 namespace caustic {

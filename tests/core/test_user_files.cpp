@@ -50,11 +50,14 @@ TEST(UserFiles, InputsAreRegularFilesReadWithoutBlockingAndBounded) {
 
     EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "fifo", "an image", 100); }).find("fifo: is a FIFO, not an image"),
               std::string::npos);
-    EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "sock", "a job file", 100); }).find("is a socket"), std::string::npos);
-    EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "sub", "a program", 100); }).find("is a directory"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "sock", "a job file", 100); }).find("is a socket"),
+              std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "sub", "a program", 100); }).find("is a directory"),
+              std::string::npos);
     EXPECT_NE(inputErrorOf([&] { readInputFile("/dev/zero", "a program", 100); }).find("is a character device"),
               std::string::npos);  // would read without end
-    EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "none", "a program", 100); }).find("no such file"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "none", "a program", 100); }).find("no such file"),
+              std::string::npos);
     EXPECT_NE(inputErrorOf([&] { readInputFile(dir / "ten", "a program", 9); }).find("10 bytes, more than the 9"),
               std::string::npos);
     EXPECT_EQ(readInputFile(dir / "ten", "a program", 10), "0123456789");
@@ -98,7 +101,8 @@ TEST(UserFiles, OutputsThatAreNotRegularFilesAreNeverReplaced) {
     EXPECT_EQ(dir.files(), (std::vector<std::string>{"dangling", "fifo", "sock", "sub", "to-fifo"}));  // no temporaries
 
     // /dev/null is only looked at: the check refuses it before anything is opened.
-    struct stat before {}, after {};
+    struct stat before {
+    }, after{};
     ASSERT_EQ(::stat("/dev/null", &before), 0);
     EXPECT_NE(inputErrorOf([] { requireReplaceableOutput("/dev/null"); }).find("is a character device"),
               std::string::npos);
@@ -127,8 +131,9 @@ TEST(UserFiles, NoOutputIsAnInputWhateverItsName) {
         EXPECT_NE(e.find(out.string()), std::string::npos) << e;
         EXPECT_NE(e.find(out == in ? "is also an input" : "is the same file as the input"), std::string::npos) << e;
     }
-    EXPECT_NE(inputErrorOf([&] { checkOutputs({dir / "a.json", dir / "sub" / ".." / "a.json"}, {in}); })
-                  .find("two of the outputs"),
+    EXPECT_NE(inputErrorOf([&] {
+                  checkOutputs({dir / "a.json", dir / "sub" / ".." / "a.json"}, {in});
+              }).find("two of the outputs"),
               std::string::npos);
     EXPECT_NO_THROW(checkOutputs({dir / "out.png", dir / "sub" / "in.png"}, {in, dir / "missing.toml"}));
     EXPECT_EQ(test::readBytes(in), "picture");

@@ -142,7 +142,7 @@ TEST(WaveOptics, ThinLensFocusesAtItsFocalLength) {
         o.window_origin_mm = Eigen::Vector2d(0.1, 0.1);
         o.window_size_mm = Eigen::Vector2d(W, W);
         o.wavelengths_nm = {550.0};
-        o.distance_mm = f * k + 1.0;  // the thin element sits at T_c = 1 mm
+        o.distance_mm = f * k + 1.0;              // the thin element sits at T_c = 1 mm
         o.wall = grid({1.1, 1.1}, 0.006, 0.004);  // 3 x 3 pixels, the middle one on the axis
         const WaveResult r = propagateWave(lens, o);
         EXPECT_EQ(r.aliased_share, 0.0);
@@ -302,7 +302,8 @@ TEST(PatchWaveCheck, SamplesRowsAndColumnsAndComparesTheSameWindows) {
         EXPECT_LT(p.milled_kept, 0.5);
         EXPECT_EQ(p.milled.wall.origin_mm, p.designed.wall.origin_mm);
     }
-    EXPECT_NEAR(check.mean_designed_kept, 0.5 * (check.patches[0].designed_kept + check.patches[1].designed_kept), 1e-12);
+    EXPECT_NEAR(check.mean_designed_kept, 0.5 * (check.patches[0].designed_kept + check.patches[1].designed_kept),
+                1e-12);
     EXPECT_EQ(checkPatchesByWave(designed, designed, grid, o).mean_milled_kept, check.mean_designed_kept);
 }
 
@@ -335,7 +336,7 @@ TEST(WaveOptics, RefusesBadInput) {
     bad([](WaveOptions& b) { b.wavelengths_nm.clear(); });
     bad([](WaveOptions& b) { b.wavelengths_nm = {-1.0}; });
     bad([](WaveOptions& b) { b.pitch_mm = -0.001; });
-    bad([](WaveOptions& b) { b.distance_mm = 0.5; });  // inside the 1 mm glass
+    bad([](WaveOptions& b) { b.distance_mm = 0.5; });     // inside the 1 mm glass
     bad([](WaveOptions& b) { b.wall.pixel_mm = 1e-5; });  // the transform would be far too large
     bad([](WaveOptions& b) { b.max_samples = 8; });
 }

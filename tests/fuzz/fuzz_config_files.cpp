@@ -61,8 +61,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         try {
             const toml::table root = toml::parse(bytes, std::string_view("fuzz.toml"));
             require(depthOf(root, 0) <= pipeline::tomlNestingDepth(bytes));
-        } catch (const toml::parse_error&) {
-        }
+        } catch (const toml::parse_error&) {}
     }
 
     static const int fd = ::memfd_create("caustic-fuzz.toml", 0);

@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "caustic/machine/device.h"
-#include "caustic/machine/transport.h"
 #include "caustic/machine/streamer.h"
+#include "caustic/machine/transport.h"
 #include "caustic/planner/toolpath.h"
 #include "postproc/postproc_test_support.h"
 #include "test_support.h"
@@ -60,7 +60,8 @@ class CuttableLink : public Transport {
 class Process {
   public:
     // `in`: its standard input (a FIFO the test writes to); empty: the test's own.
-    Process(const std::vector<std::string>& args, const std::filesystem::path& out, const std::filesystem::path& in = {}) {
+    Process(const std::vector<std::string>& args, const std::filesystem::path& out,
+            const std::filesystem::path& in = {}) {
         pid_ = ::fork();
         if (pid_ == 0) {
             if (!in.empty()) {
@@ -113,7 +114,8 @@ inline std::string waitForPort(const std::filesystem::path& file, std::size_t se
         if (n >= sessions) {
             const std::size_t end = s.find_last_of('\n');
             const std::size_t begin = s.find_last_of('\n', end - 1);
-            return s.substr(begin == std::string::npos ? 0 : begin + 1, end - (begin == std::string::npos ? 0 : begin + 1));
+            return s.substr(begin == std::string::npos ? 0 : begin + 1,
+                            end - (begin == std::string::npos ? 0 : begin + 1));
         }
         std::this_thread::sleep_for(10ms);
     }
@@ -140,7 +142,8 @@ inline planner::Toolpath smallJob(double spacing_mm = 0.25) {
 
 // The program's commands [from, to) as a device logs them: comments are not
 // sent, empty commands not logged.
-inline std::vector<std::string> bodies(const postproc::ParsedProgram& p, std::size_t from = 0, std::size_t to = SIZE_MAX) {
+inline std::vector<std::string> bodies(const postproc::ParsedProgram& p, std::size_t from = 0,
+                                       std::size_t to = SIZE_MAX) {
     std::vector<std::string> out;
     for (std::size_t k = from; k < std::min(to, p.program.commands.size()); ++k) {
         if (p.program.commands[k].kind == postproc::CommandKind::Comment) continue;

@@ -96,12 +96,22 @@ TEST(GrblDevice, AnswersOkOrTheErrorCodeOfEachLine) {
     d.receive("?");
     EXPECT_EQ(answers(d), (std::vector<std::string>{"<Idle|MPos:0.000,0.000,0.000|Bf:15,128|FS:0,0>"}));
     const std::vector<std::pair<std::string, std::string>> cases = {
-        {"G21 G90 G94\n", "ok"},        {"G1 X1\n", "error:22"},      {"G2 X1 Y1 I1\n", "error:20"},
-        {"G1 X F60\n", "error:2"},      {"G0 X1 X2\n", "error:25"},   {"G0 G1 X1\n", "error:21"},
-        {"M4 S100\n", "error:20"},      {"G4\n", "error:28"},         {"$$\n", "error:3"},
-        {"(a comment)\n", "ok"},        {"\n", "ok"},                 {"S-5\n", "error:4"},
+        {"G21 G90 G94\n", "ok"},
+        {"G1 X1\n", "error:22"},
+        {"G2 X1 Y1 I1\n", "error:20"},
+        {"G1 X F60\n", "error:2"},
+        {"G0 X1 X2\n", "error:25"},
+        {"G0 G1 X1\n", "error:21"},
+        {"M4 S100\n", "error:20"},
+        {"G4\n", "error:28"},
+        {"$$\n", "error:3"},
+        {"(a comment)\n", "ok"},
+        {"\n", "ok"},
+        {"S-5\n", "error:4"},
         {"G1 X" + std::string(90, '1') + "\n", "error:11"},  // longer than grbl's 80-byte line
-        {"N-1 G0 X1\n", "error:27"},    {"$X\n", "ok"},               {"*\n", "error:1"},
+        {"N-1 G0 X1\n", "error:27"},
+        {"$X\n", "ok"},
+        {"*\n", "error:1"},
     };
     for (const auto& [line, want] : cases) {
         d.receive(line);
@@ -268,7 +278,9 @@ TEST_P(GrblModes, AnErrorStopsTheJobNamingTheLineAndLeavesThePartSafe) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Both, GrblModes, ::testing::Values(GrblMode::char_count, GrblMode::send_response),
-                         [](const auto& info) { return info.param == GrblMode::char_count ? "CharCount" : "SendResponse"; });
+                         [](const auto& info) {
+                             return info.param == GrblMode::char_count ? "CharCount" : "SendResponse";
+                         });
 
 TEST(GrblStreamer, AnAlarmNamesTheLineThatRaisedIt) {
     const postproc::ParsedProgram job = gcodeJob();
@@ -351,8 +363,9 @@ TEST(GrblStreamer, AbortHoldsResetsAndRaisesAndPauseStopsAtALine) {
 void resumeAfter(postproc::Language lang, bool power) {
     const planner::Toolpath path = smallJob();
     const postproc::PostOptions post = test::egxOptions();
-    const postproc::ParsedProgram p = parsedText(
-        lang, lang == postproc::Language::Gcode ? postproc::writeGcode(path, post).text : postproc::writeRml1(path, post).text);
+    const postproc::ParsedProgram p =
+        parsedText(lang, lang == postproc::Language::Gcode ? postproc::writeGcode(path, post).text
+                                                           : postproc::writeRml1(path, post).text);
     planner::Machine m;
     std::unique_ptr<Device> device;
     if (lang == postproc::Language::Gcode)
@@ -398,7 +411,8 @@ void resumeAfter(postproc::Language lang, bool power) {
     // The re-entry rebuilt what the power cut took: the spindle runs again before the first feed move.
     ASSERT_GE(r.reentry.size(), 6u);
     const std::string spindle = lang == postproc::Language::Gcode ? "M3" : "!MC1";
-    EXPECT_TRUE(std::any_of(r.reentry.begin(), r.reentry.end(), [&](const std::string& s) { return s.find(spindle) != std::string::npos; }));
+    EXPECT_TRUE(std::any_of(r.reentry.begin(), r.reentry.end(),
+                            [&](const std::string& s) { return s.find(spindle) != std::string::npos; }));
     // The part: what the whole program mills, within one machine step.
     const planner::Tool tool;
     const planner::Heightmap stock(160, 100, 0.05, 17.0, 17.0, 0.0);

@@ -33,7 +33,8 @@ std::string refusal(const std::string& text) {
 
 TEST(Journal, NumbersOutOfRangeAndMalformedLinesAreRefusedNamingTheLine) {
     EXPECT_EQ(refusal(kHead + "done 101\n"), "j: line 3: done 101 is past the program's 100 commands");
-    EXPECT_NE(refusal(kHead + "done 99999999999999999999999\n").find("line 3: 'done' needs a count"), std::string::npos);
+    EXPECT_NE(refusal(kHead + "done 99999999999999999999999\n").find("line 3: 'done' needs a count"),
+              std::string::npos);
     EXPECT_NE(refusal(kHead + "done -1\n").find("needs a count"), std::string::npos);
     EXPECT_NE(refusal(kHead + "done 1e3\n").find("needs a count"), std::string::npos);
     EXPECT_NE(refusal(kHead + "done\n").find("needs a count"), std::string::npos);

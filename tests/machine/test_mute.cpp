@@ -61,7 +61,7 @@ TEST(Mute, AWholeJobRunsOnFlowControlAloneOnceAndInOrder) {
     EXPECT_GE(device.peakBufferBytes(), 512u - 64u - 32u);  // the handshake, not luck, held it
     const JournalState js = readJournal(dir / "j");
     EXPECT_TRUE(js.finished);
-    EXPECT_EQ(js.done, 0u);  // nothing was confirmed ...
+    EXPECT_EQ(js.done, 0u);                         // nothing was confirmed ...
     EXPECT_EQ(js.sent, p.program.commands.size());  // ... all was sent
     // The streamer waited out what the mill held: the last command has run when it returns.
     EXPECT_GE(device.nowS() + 1e-9, device.executed().back().end_s);
@@ -262,7 +262,8 @@ TEST(Streamer, ACutWithTheSpindleOffIsRefusedBeforeAByte) {
 }
 
 TEST(Streamer, TimeoutsThatAreNotPositiveFiniteSecondsAreRefused) {
-    for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e300}) {
+    for (double bad :
+         {0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 1e300}) {
         StreamOptions o;
         o.stall_timeout_s = bad;
         EXPECT_THROW(validate(o), InputError) << bad;

@@ -81,8 +81,17 @@ struct GrblJob {
     }
     ~GrblJob() { ::unsetenv("CAUSTIC_LOCK_DIR"); }
     std::vector<std::string> sim(std::vector<std::string> extra, const std::string& time_scale = "50") const {
-        std::vector<std::string> a = {"device-sim", "--dialect", "gcode", "--port-file", (dir / "port").string(), "--log",
-                                      (dir / "log").string(), "--time-scale", time_scale, "--idle-exit-s", "3"};
+        std::vector<std::string> a = {"device-sim",
+                                      "--dialect",
+                                      "gcode",
+                                      "--port-file",
+                                      (dir / "port").string(),
+                                      "--log",
+                                      (dir / "log").string(),
+                                      "--time-scale",
+                                      time_scale,
+                                      "--idle-exit-s",
+                                      "3"};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     }
@@ -197,7 +206,8 @@ TEST(SendGrblPty, AnErrorAndAnAlarmNameTheLine) {
         stopSim(sim);
         const std::vector<std::string> log = logLines(test::readBytes(job.dir / "log"));
         ASSERT_GE(log.size(), 3u);
-        EXPECT_EQ(std::vector<std::string>(log.end() - 3, log.end()), (std::vector<std::string>{"G21G90", "G0Z5", "M5"}));
+        EXPECT_EQ(std::vector<std::string>(log.end() - 3, log.end()),
+                  (std::vector<std::string>{"G21G90", "G0Z5", "M5"}));
     }
     {
         GrblJob job("G0 X900");  // outside the EGX-600's travel

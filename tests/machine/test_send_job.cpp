@@ -47,7 +47,8 @@ struct ToolJob {
             path.machine = j.machine;
             path.tool = tools[k];
             path.park_mm = {0.0, 0.0, 10.0};
-            path.passes.push_back(test::rasterPass(k == 0 ? "rough" : "fine", 20.0, 20.0, 6.0, 4.0, k == 0 ? 0.1 : 0.08, 0.4 - 0.1 * k));
+            path.passes.push_back(
+                test::rasterPass(k == 0 ? "rough" : "fine", 20.0, 20.0, 6.0, 4.0, k == 0 ? 0.1 : 0.08, 0.4 - 0.1 * k));
             const postproc::Program p = postproc::writeRml1(path, test::egxOptions());
             const std::string file = "job." + std::to_string(k + 1) + ".rml";
             postproc::writeProgramFiles(dir / file, p);
@@ -61,15 +62,28 @@ struct ToolJob {
     }
     ~ToolJob() { ::unsetenv("CAUSTIC_LOCK_DIR"); }
     std::vector<std::string> sim(std::vector<std::string> extra) const {
-        std::vector<std::string> a = {"device-sim", "--port-file", (dir / "port").string(), "--log", (dir / "log").string(),
-                                      "--buffer-bytes", "98304", "--stop-free", "81920", "--resume-free", "86016",
-                                      "--time-scale", "40", "--idle-exit-s", "20"};
+        std::vector<std::string> a = {"device-sim",
+                                      "--port-file",
+                                      (dir / "port").string(),
+                                      "--log",
+                                      (dir / "log").string(),
+                                      "--buffer-bytes",
+                                      "98304",
+                                      "--stop-free",
+                                      "81920",
+                                      "--resume-free",
+                                      "86016",
+                                      "--time-scale",
+                                      "40",
+                                      "--idle-exit-s",
+                                      "20"};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     }
     std::vector<std::string> send(const std::string& port, std::vector<std::string> extra = {}) const {
-        std::vector<std::string> a = {"-q", "send", job.string(), "--port", port, "--flow", "xonxoff", "--reply-timeout-s", "2", "--poll-s", "0.05",
-                                      "--journal", (dir / "j").string()};
+        std::vector<std::string> a = {"-q",     "send",      job.string(),        "--port", port,
+                                      "--flow", "xonxoff",   "--reply-timeout-s", "2",      "--poll-s",
+                                      "0.05",   "--journal", (dir / "j").string()};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     }
@@ -105,9 +119,9 @@ TEST(JobJournal, ProgramsRunInOrderAndOnlyAfterTheirToolIsConfirmed) {
     EXPECT_EQ(s.programs, 2u);
     EXPECT_EQ(s.confirmed, 2u);
     EXPECT_EQ(s.finished, 1u);  // the torn last line does not count
-    for (const std::string bad : {"finished 1\n", "confirmed 2 typed\n", "confirmed 1 typed\nfinished 1\nfinished 2\n",
-                                  "confirmed 1 nod\n", "confirmed 3 typed\n", "confirmed 1 typed\nconfirmed 1 typed\n",
-                                  "done 5\n"})
+    for (const std::string bad :
+         {"finished 1\n", "confirmed 2 typed\n", "confirmed 1 typed\nfinished 1\nfinished 2\n", "confirmed 1 nod\n",
+          "confirmed 3 typed\n", "confirmed 1 typed\nconfirmed 1 typed\n", "done 5\n"})
         EXPECT_THROW(parseJobJournal(head + bad, "j"), InputError) << bad;
     EXPECT_THROW(parseJobJournal("caustic-journal 1\n", "j"), InputError);
     EXPECT_NE(jobHash({1, 2}), jobHash({2, 1}));
@@ -228,19 +242,22 @@ TEST(CliSendJob, SimulateStoppedAtTheChangeResumesAtTheChangeTypedOnStdin) {
         ASSERT_TRUE(waitForPrompts(job.dir / "a.out", 2)) << test::readBytes(job.dir / "a.out");
         ::kill(send.pid(), SIGINT);
         EXPECT_EQ(send.wait(20000ms), 3) << test::readBytes(job.dir / "a.out");
-        EXPECT_NE(test::readBytes(job.dir / "a.out").find("stopped at the tool change before program 2"), std::string::npos);
+        EXPECT_NE(test::readBytes(job.dir / "a.out").find("stopped at the tool change before program 2"),
+                  std::string::npos);
     }
     JobJournalState s = readJobJournal(j);
     EXPECT_EQ(s.finished, 1u);
     EXPECT_EQ(s.confirmed, 1u);
     EXPECT_FALSE(std::filesystem::exists(programJournalPath(j, 1)));
     // Without --resume the journal is refused.
-    const auto refused = test::runCaustic("-q send '" + job.job.string() + "' --simulate --journal '" + j + "'", job.dir.path());
+    const auto refused =
+        test::runCaustic("-q send '" + job.job.string() + "' --simulate --journal '" + j + "'", job.dir.path());
     EXPECT_EQ(refused.exit_code, 2);
     EXPECT_NE(refused.err.find("resume with --resume"), std::string::npos) << refused.err;
     const std::filesystem::path fifo = job.dir / "stdin";
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-    Process send({"-q", "send", (job.dir / "job.1.rml").string(), "--simulate", "--journal", j, "--resume"}, job.dir / "b.out", fifo);
+    Process send({"-q", "send", (job.dir / "job.1.rml").string(), "--simulate", "--journal", j, "--resume"},
+                 job.dir / "b.out", fifo);
     const int w = ::open(fifo.c_str(), O_WRONLY);
     ASSERT_GE(w, 0);
     ASSERT_TRUE(waitForPrompts(job.dir / "b.out", 1)) << test::readBytes(job.dir / "b.out");
@@ -262,7 +279,8 @@ TEST(CliSendJob, SimulateStoppedAtTheChangeResumesAtTheChangeTypedOnStdin) {
     EXPECT_NE(test::readBytes(j).find("confirmed 2 typed"), std::string::npos);
     EXPECT_TRUE(readJournal(programJournalPath(j, 1)).finished);
     // The job is done: another resume is refused.
-    const auto again = test::runCaustic("-q send '" + job.job.string() + "' --simulate --journal '" + j + "' --resume", job.dir.path());
+    const auto again = test::runCaustic("-q send '" + job.job.string() + "' --simulate --journal '" + j + "' --resume",
+                                        job.dir.path());
     EXPECT_EQ(again.exit_code, 2);
     EXPECT_NE(again.err.find("already finished"), std::string::npos) << again.err;
 }

@@ -21,8 +21,8 @@
 #include "caustic/machine/port_lock.h"
 #include "caustic/machine/streamer.h"
 #include "caustic/postproc/rml1_writer.h"
-#include "postproc/postproc_test_support.h"
 #include "machine/machine_test_support.h"
+#include "postproc/postproc_test_support.h"
 #include "test_support.h"
 
 namespace caustic::machine {
@@ -53,18 +53,34 @@ struct Job {
     }
     ~Job() { ::unsetenv("CAUSTIC_LOCK_DIR"); }
     std::vector<std::string> sim(std::vector<std::string> extra, const std::string& time_scale = "40") const {
-        std::vector<std::string> a = {"device-sim",   "--port-file",  (dir / "port").string(), "--log",
-                                      (dir / "log").string(), "--buffer-bytes", "98304", "--stop-free", "81920",
-                                      "--resume-free", "86016", "--time-scale", time_scale, "--idle-exit-s", "20"};
+        std::vector<std::string> a = {"device-sim",
+                                      "--port-file",
+                                      (dir / "port").string(),
+                                      "--log",
+                                      (dir / "log").string(),
+                                      "--buffer-bytes",
+                                      "98304",
+                                      "--stop-free",
+                                      "81920",
+                                      "--resume-free",
+                                      "86016",
+                                      "--time-scale",
+                                      time_scale,
+                                      "--idle-exit-s",
+                                      "20"};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     }
     // A mill that answers nothing: `buffer` bytes, XOFF with `room` bytes left for what the pty holds in flight.
     std::vector<std::string> muteSim(std::vector<std::string> extra, std::size_t buffer, std::size_t room) const {
-        std::vector<std::string> a = {"device-sim", "--mute", "--port-file", (dir / "port").string(), "--log",
-                                      (dir / "log").string(), "--buffer-bytes", std::to_string(buffer), "--stop-free",
-                                      std::to_string(room), "--resume-free", std::to_string(room + 1024), "--time-scale",
-                                      "40", "--idle-exit-s", "90"};
+        std::vector<std::string> a = {"device-sim",     "--mute",
+                                      "--port-file",    (dir / "port").string(),
+                                      "--log",          (dir / "log").string(),
+                                      "--buffer-bytes", std::to_string(buffer),
+                                      "--stop-free",    std::to_string(room),
+                                      "--resume-free",  std::to_string(room + 1024),
+                                      "--time-scale",   "40",
+                                      "--idle-exit-s",  "90"};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     }
@@ -166,13 +182,15 @@ TEST(SendPty, ADeviceErrorNamesTheCommandAndItsLine) {
     const auto r = test::runCaustic(job.send(port), job.dir.path());
     EXPECT_EQ(r.exit_code, 3) << r.err;
     EXPECT_NE(r.err.find("error 13"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("command 301 (line " + std::to_string(job.parsed.program.commands[300].line)), std::string::npos)
+    EXPECT_NE(r.err.find("command 301 (line " + std::to_string(job.parsed.program.commands[300].line)),
+              std::string::npos)
         << r.err;
     ::kill(sim.pid(), SIGTERM);
     sim.wait(5000ms);
     const std::vector<std::string> log = lines(test::readBytes(job.dir / "log"));
     ASSERT_GE(log.size(), 3u);
-    EXPECT_EQ(std::vector<std::string>(log.end() - 3, log.end()), (std::vector<std::string>{"!PZ500,500", "PU", "!MC0"}));
+    EXPECT_EQ(std::vector<std::string>(log.end() - 3, log.end()),
+              (std::vector<std::string>{"!PZ500,500", "PU", "!MC0"}));
 }
 
 TEST(SendPty, ASecondSenderOnTheSamePortIsRefusedNamingTheFirst) {
@@ -206,8 +224,9 @@ TEST(SendPtyMute, AWholeJobRunsOnFlowControlAloneOnceAndInOrder) {
     Process sim(job.muteSim({}, 32768, 28672), job.dir / "sim.out");
     const std::string port = waitForPort(job.dir / "port");
     ASSERT_FALSE(port.empty());
-    const auto r = test::runCaustic(job.send(port, "--journal '" + (job.dir / "j").string() + "' " + job.machineWithBuffer(4096)).substr(3),
-                                    job.dir.path());
+    const auto r = test::runCaustic(
+        job.send(port, "--journal '" + (job.dir / "j").string() + "' " + job.machineWithBuffer(4096)).substr(3),
+        job.dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(occurrences(r.err, kMuteWarning), 1u) << r.err;
     ::kill(sim.pid(), SIGTERM);
@@ -238,8 +257,8 @@ TEST(SendPtyMute, APulledCableThenResumeRepeatsABoundedStretchAndSkipsNothing) {
     ASSERT_GT(at.from, 100u);
     const std::string port2 = waitForPort(job.dir / "port", 2);
     ASSERT_FALSE(port2.empty());
-    const auto second = test::runCaustic(job.send(port2, "--journal '" + journal + "' --resume " + machine).substr(3),
-                                         job.dir.path());
+    const auto second =
+        test::runCaustic(job.send(port2, "--journal '" + journal + "' --resume " + machine).substr(3), job.dir.path());
     ASSERT_EQ(second.exit_code, 0) << second.err;
     // Said once each: the mill is mute, and how much the resume repeats.
     EXPECT_EQ(occurrences(second.err, kMuteWarning), 1u) << second.err;
@@ -256,7 +275,8 @@ TEST(SendPtyMute, APulledCableThenResumeRepeatsABoundedStretchAndSkipsNothing) {
     // past the resume point, the re-entry, the program from the resume point.
     const std::vector<std::string> log = lines(test::readBytes(job.dir / "log"));
     std::vector<std::string> reentry;
-    for (const auto& s : reentryCommands(job.parsed, at.from, planner::Machine{}, postproc::ReadOptions{}, StreamOptions{}))
+    for (const auto& s :
+         reentryCommands(job.parsed, at.from, planner::Machine{}, postproc::ReadOptions{}, StreamOptions{}))
         reentry.push_back(squeeze(s));
     const std::size_t kb = bodies(job.parsed, 0, at.from).size();
     auto where = std::search(log.begin() + static_cast<long>(kb), log.end(), reentry.begin(), reentry.end());
@@ -277,7 +297,8 @@ TEST(SendPtyMute, AStallIsFoundFromTheHandshakeAlone) {
     const std::string port = waitForPort(job.dir / "port");
     ASSERT_FALSE(port.empty());
     const auto t0 = std::chrono::steady_clock::now();
-    const auto r = test::runCaustic(job.send(port, "--stall-timeout-s 2 " + job.machineWithBuffer(4096)), job.dir.path());
+    const auto r =
+        test::runCaustic(job.send(port, "--stall-timeout-s 2 " + job.machineWithBuffer(4096)), job.dir.path());
     EXPECT_EQ(r.exit_code, 3) << r.err;
     EXPECT_NE(r.err.find("the device stalled: its handshake held the link"), std::string::npos) << r.err;
     EXPECT_LT(std::chrono::steady_clock::now() - t0, 60s);
@@ -316,22 +337,23 @@ TEST(CliSend, AJournalWithNumbersOutOfRangeIsRefusedOnResume) {
         std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(programHash(job.parsed.program.text)));
         return std::string(b);
     }();
-    const std::string head = "caustic-journal 1\nprogram " + hash + " " + std::to_string(job.parsed.program.commands.size()) + " job.rml\n";
-    for (const std::string bad : {"done 99999999999999999999999999\n", "done -5\n", "sent 18446744073709551615\n",
-                                  "resume 1e9\n"}) {
+    const std::string head =
+        "caustic-journal 1\nprogram " + hash + " " + std::to_string(job.parsed.program.commands.size()) + " job.rml\n";
+    for (const std::string bad :
+         {"done 99999999999999999999999999\n", "done -5\n", "sent 18446744073709551615\n", "resume 1e9\n"}) {
         test::writeBytes(job.dir / "j", head + bad);
-        const auto r = test::runCaustic("send '" + job.program.string() + "' --simulate --resume --journal '" +
-                                            (job.dir / "j").string() + "'",
-                                        job.dir.path());
+        const auto r = test::runCaustic(
+            "send '" + job.program.string() + "' --simulate --resume --journal '" + (job.dir / "j").string() + "'",
+            job.dir.path());
         EXPECT_EQ(r.exit_code, 2) << bad << r.err;
         EXPECT_EQ(test::countLines(r.err), 1) << r.err;
         EXPECT_NE(r.err.find("line 3"), std::string::npos) << r.err;
     }
     std::filesystem::remove(job.dir / "j");
     std::filesystem::create_directory(job.dir / "j");
-    const auto r = test::runCaustic("send '" + job.program.string() + "' --simulate --resume --journal '" +
-                                        (job.dir / "j").string() + "'",
-                                    job.dir.path());
+    const auto r = test::runCaustic(
+        "send '" + job.program.string() + "' --simulate --resume --journal '" + (job.dir / "j").string() + "'",
+        job.dir.path());
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
 }
@@ -352,7 +374,8 @@ TEST(CliSend, SimulateEnforcesTheTravelLimitsAsDryRunDoes) {
     Job job;
     const std::filesystem::path prog = job.dir / "far.nc";
     test::writeBytes(prog, "G21 G90 G94\nG0 Z5\nG0 X900 Y10\nM2\n");
-    const auto dry = test::runCaustic("-q dry-run '" + prog.string() + "' -o '" + (job.dir / "m.pfm").string() + "'", job.dir.path());
+    const auto dry = test::runCaustic("-q dry-run '" + prog.string() + "' -o '" + (job.dir / "m.pfm").string() + "'",
+                                      job.dir.path());
     const auto sent = test::runCaustic("-q send '" + prog.string() + "' --simulate", job.dir.path());
     EXPECT_NE(dry.exit_code, 0) << dry.err;
     EXPECT_EQ(sent.exit_code, dry.exit_code) << sent.err;
@@ -371,7 +394,8 @@ TEST(CliSend, SimulateEndsPromptlyOnSigintAndASecondSignalEndsItAtOnce) {
         Process send({"send", program.string(), "--simulate"}, out);
         // Streaming has begun once it says where it sends.
         const auto deadline = std::chrono::steady_clock::now() + 30s;
-        while (test::readBytes(out).find("bytes to simulator") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+        while (test::readBytes(out).find("bytes to simulator") == std::string::npos &&
+               std::chrono::steady_clock::now() < deadline)
             std::this_thread::sleep_for(10ms);
         std::this_thread::sleep_for(200ms);
         for (int k = 0; k < signals; ++k) {
@@ -390,8 +414,9 @@ TEST(CliSend, SimulateEndsPromptlyOnSigintAndASecondSignalEndsItAtOnce) {
 
 TEST(CliSend, SimulateAndDryRunRunTheJob) {
     Job job;
-    auto r = test::runCaustic("-q send '" + job.program.string() + "' --simulate --journal '" + (job.dir / "j").string() + "'",
-                              job.dir.path());
+    auto r = test::runCaustic(
+        "-q send '" + job.program.string() + "' --simulate --journal '" + (job.dir / "j").string() + "'",
+        job.dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_TRUE(readJournal(job.dir / "j").finished);
     r = test::runCaustic("-q dry-run '" + job.program.string() + "' -o '" + (job.dir / "milled.pfm").string() + "'",
@@ -401,7 +426,8 @@ TEST(CliSend, SimulateAndDryRunRunTheJob) {
     EXPECT_GT(j["simulated_time_s"].get<double>(), 10.0);
     EXPECT_GT(j["removed_mm3"].get<double>(), 0.1);
     EXPECT_EQ(j["commands"].get<std::size_t>(), job.parsed.program.commands.size());
-    r = test::runCaustic("dry-run '" + job.program.string() + "' -o '" + (job.dir / "milled.png").string() + "'", job.dir.path());
+    r = test::runCaustic("dry-run '" + job.program.string() + "' -o '" + (job.dir / "milled.png").string() + "'",
+                         job.dir.path());
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("name it *.pfm"), std::string::npos) << r.err;
 }

@@ -143,8 +143,7 @@ TEST(Streamer, ADeviceErrorStopsTheJobNamingTheCommandAndLeavesThePartSafe) {
     // After the failing command: ESC.K, then the raise and the spindle off, nothing else.
     const auto ex = executedBodies(device);
     ASSERT_GE(ex.size(), 3u);
-    EXPECT_EQ(std::vector<std::string>(ex.end() - 3, ex.end()),
-              (std::vector<std::string>{"!PZ500,500", "PU", "!MC0"}));
+    EXPECT_EQ(std::vector<std::string>(ex.end() - 3, ex.end()), (std::vector<std::string>{"!PZ500,500", "PU", "!MC0"}));
     EXPECT_EQ(std::vector<std::string>(ex.begin(), ex.end() - 3), bodies(p, 0, 40));
     EXPECT_FALSE(device.state().spindle_on);
     EXPECT_NEAR(device.state().position_mm.z_mm, m.safe_z_mm, 1e-9);

@@ -199,8 +199,7 @@ std::optional<std::string> someUart() {
         try {
             SerialTransport t(p.name, {});
             return p.name;
-        } catch (const InputError&) {
-        }
+        } catch (const InputError&) {}
     }
     return std::nullopt;
 }
@@ -238,7 +237,7 @@ TEST(SerialTransport, SettingsRoundTripOnAUartWithoutADevice) {
 TEST(SerialTransport, PermissionDeniedOnAUartIsNamed) {
     const auto uart = someUart();
     if (!uart || ::geteuid() != 0) GTEST_SKIP() << "needs root and a UART";
-    struct stat st{};
+    struct stat st {};
     if (::stat(uart->c_str(), &st) != 0 || (st.st_mode & 0006)) GTEST_SKIP() << "the UART is open to everyone";
     int pipefd[2];
     ASSERT_EQ(::pipe(pipefd), 0);

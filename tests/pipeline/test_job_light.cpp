@@ -111,9 +111,9 @@ TEST(JobLight, NonFiniteValuesAreRefused) {
 
 TEST(JobLight, ANegativeSizeOrANonPositiveDistanceIsRefused) {
     TempDir dir;
-    for (const char* keys : {"source_size_mm = -1.0\nsource_distance_mm = 100.0",
-                             "source_size_mm = 1.0\nsource_distance_mm = 0.0",
-                             "source_size_mm = 1.0\nsource_distance_mm = -5.0"}) {
+    for (const char* keys :
+         {"source_size_mm = -1.0\nsource_distance_mm = 100.0", "source_size_mm = 1.0\nsource_distance_mm = 0.0",
+          "source_size_mm = 1.0\nsource_distance_mm = -5.0"}) {
         const std::string e = refusal(dir, keys);
         EXPECT_NE(e.find("job.toml: light: light source needs a size >= 0 and a distance > 0 in mm"), std::string::npos)
             << keys << ": " << e;
@@ -123,16 +123,18 @@ TEST(JobLight, ANegativeSizeOrANonPositiveDistanceIsRefused) {
 TEST(JobLight, WrongTypesAndUnknownKeysAreRefused) {
     TempDir dir;
     EXPECT_NE(refusal(dir, "source_deg = \"0.53 deg\"").find("light.source_deg must be a number"), std::string::npos);
-    EXPECT_NE(refusal(dir, "source_size_mm = true\nsource_distance_mm = 1.0").find("light.source_size_mm must be a number"),
-              std::string::npos);
+    EXPECT_NE(
+        refusal(dir, "source_size_mm = true\nsource_distance_mm = 1.0").find("light.source_size_mm must be a number"),
+        std::string::npos);
     EXPECT_NE(refusal(dir, "source_diameter_deg = 0.53").find("unknown key light.source_diameter_deg"),
               std::string::npos);
 }
 
 TEST(JobLight, RefusalsAreOneLine) {
     TempDir dir;
-    for (const char* keys : {"source_deg = 40", "source_size_mm = 1.0", "source_deg = 1\nsource_distance_mm = 1",
-                             "source_size_mm = -1\nsource_distance_mm = 1", "source_size_mm = 200\nsource_distance_mm = 100"}) {
+    for (const char* keys :
+         {"source_deg = 40", "source_size_mm = 1.0", "source_deg = 1\nsource_distance_mm = 1",
+          "source_size_mm = -1\nsource_distance_mm = 1", "source_size_mm = 200\nsource_distance_mm = 100"}) {
         const std::string e = refusal(dir, keys);
         EXPECT_NE(e, "accepted") << keys;
         EXPECT_EQ(e.find('\n'), std::string::npos) << e;

@@ -133,12 +133,16 @@ TEST(MachineConfig, BadValuesAreRejected) {
     writeBytes(dir / "m.toml", "[machine]\nrml_min = 5\nrml_max = 5\n");
     EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "m.toml"); }).find("rml_min"), std::string::npos);
     writeBytes(dir / "m2.toml", "[machine]\nacceleration_mm_s2 = 0\n");
-    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "m2.toml"); }).find("acceleration_mm_s2"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "m2.toml"); }).find("acceleration_mm_s2"),
+              std::string::npos);
     writeBytes(dir / "s.toml", "[stock]\ntable_x_mm = 600\n");
-    EXPECT_NE(inputErrorOf([&] { pipeline::readStock(dir / "s.toml", planner::Machine{}); }).find("envelope"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readStock(dir / "s.toml", planner::Machine{}); }).find("envelope"),
+              std::string::npos);
     writeBytes(dir / "s2.toml", "[stock]\nthickness_mm = 40\n");
-    EXPECT_NE(inputErrorOf([&] { pipeline::readStock(dir / "s2.toml", planner::Machine{}); }).find("Z travel"), std::string::npos);
-    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "missing.toml"); }).find("missing.toml"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readStock(dir / "s2.toml", planner::Machine{}); }).find("Z travel"),
+              std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "missing.toml"); }).find("missing.toml"),
+              std::string::npos);
     writeBytes(dir / "bad.toml", "[machine\n");
     EXPECT_NE(inputErrorOf([&] { pipeline::readMachine(dir / "bad.toml"); }).find("bad.toml:"), std::string::npos);
 }

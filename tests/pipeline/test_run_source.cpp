@@ -25,7 +25,8 @@ bool sameBits(const Image& a, const Image& b) {
 }
 
 bool sameFigures(const ImageComparison& a, const ImageComparison& b) {
-    return std::memcmp(&a.ssim, &b.ssim, sizeof(double)) == 0 && std::memcmp(&a.psnr_db, &b.psnr_db, sizeof(double)) == 0;
+    return std::memcmp(&a.ssim, &b.ssim, sizeof(double)) == 0 &&
+           std::memcmp(&a.psnr_db, &b.psnr_db, sizeof(double)) == 0;
 }
 
 TEST(RunSource, APointSourceGivesTheCollimatedWallsAndALargerOneBlursThem) {
@@ -59,18 +60,21 @@ TEST(RunSource, APointSourceGivesTheCollimatedWallsAndALargerOneBlursThem) {
     // The sun, then a 3 degree lamp: each wall further from its collimated self, and from the target.
     const Surface& designed = o.design.assembly.surface;
     const Image& target = o.design.target.image;
-    const pipeline::SourceWalls sun = pipeline::traceUnderSource(designed, o.milled, o.design.trace_options, kSunSourceDeg, target);
-    const pipeline::SourceWalls lamp = pipeline::traceUnderSource(designed, o.milled, o.design.trace_options, 3.0, target);
+    const pipeline::SourceWalls sun =
+        pipeline::traceUnderSource(designed, o.milled, o.design.trace_options, kSunSourceDeg, target);
+    const pipeline::SourceWalls lamp =
+        pipeline::traceUnderSource(designed, o.milled, o.design.trace_options, 3.0, target);
     EXPECT_EQ(sun.source_deg, kSunSourceDeg);
     const double designed_sun = compareToTarget(point.designed, sun.designed).ssim;
     const double designed_lamp = compareToTarget(point.designed, lamp.designed).ssim;
     const double milled_sun = compareToTarget(point.milled, sun.milled).ssim;
     const double milled_lamp = compareToTarget(point.milled, lamp.milled).ssim;
-    std::printf("SSIM against the collimated wall: designed %.3f (sun) %.3f (3 deg); as milled %.3f (sun) %.3f (3 deg)\n"
-                "SSIM against the target: designed %.3f / %.3f / %.3f, as milled %.3f / %.3f / %.3f (0, sun, 3 deg)\n",
-                designed_sun, designed_lamp, milled_sun, milled_lamp, point.designed_vs_target.ssim,
-                sun.designed_vs_target.ssim, lamp.designed_vs_target.ssim, point.milled_vs_target.ssim,
-                sun.milled_vs_target.ssim, lamp.milled_vs_target.ssim);
+    std::printf(
+        "SSIM against the collimated wall: designed %.3f (sun) %.3f (3 deg); as milled %.3f (sun) %.3f (3 deg)\n"
+        "SSIM against the target: designed %.3f / %.3f / %.3f, as milled %.3f / %.3f / %.3f (0, sun, 3 deg)\n",
+        designed_sun, designed_lamp, milled_sun, milled_lamp, point.designed_vs_target.ssim,
+        sun.designed_vs_target.ssim, lamp.designed_vs_target.ssim, point.milled_vs_target.ssim,
+        sun.milled_vs_target.ssim, lamp.milled_vs_target.ssim);
     EXPECT_LT(designed_sun, 0.99);
     EXPECT_LT(designed_lamp, designed_sun - 0.05);
     EXPECT_LT(milled_sun, 0.99);

@@ -3,8 +3,8 @@
 
 #include <fstream>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/user_files.h"
+#include "caustic/core/util/error.h"
 #include "caustic/pipeline/config/material_config.h"
 #include "caustic/pipeline/config/toml_reader.h"
 #include "test_support.h"
@@ -58,18 +58,24 @@ TEST(TomlReader, ReadsEachTypeAndRefusesTheWrongOne) {
 
 TEST(TomlReader, FilesAndTables) {
     test::TempDir dir;
-    EXPECT_EQ(inputErrorOf([&] { pipeline::parseTomlFile(dir / "missing.toml"); }), (dir / "missing.toml").string() + ": no such file");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::parseTomlFile(dir / "missing.toml"); }),
+              (dir / "missing.toml").string() + ": no such file");
     std::ofstream(dir / "bad.toml") << "[material]\nior = = 1\n";
-    EXPECT_EQ(inputErrorOf([&] { pipeline::parseTomlFile(dir / "bad.toml"); }).rfind((dir / "bad.toml").string() + ":2:", 0), 0u);
+    EXPECT_EQ(
+        inputErrorOf([&] { pipeline::parseTomlFile(dir / "bad.toml"); }).rfind((dir / "bad.toml").string() + ":2:", 0),
+        0u);
     const toml::table root = toml::parse("[a]\nx = 1\n[b]\ny = 2\n");
     EXPECT_EQ(inputErrorOf([&] { pipeline::checkTables(root, "f.toml", {"a", "b"}); }), "");
     EXPECT_EQ(inputErrorOf([&] { pipeline::checkTables(root, "f.toml", {"a"}); }), "f.toml: unknown table [b]");
-    EXPECT_EQ(inputErrorOf([&] { pipeline::checkTables(toml::parse("a = 1\n"), "f.toml", {"a"}); }), "f.toml: a must be a table");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::checkTables(toml::parse("a = 1\n"), "f.toml", {"a"}); }),
+              "f.toml: a must be a table");
     // Through a loader: a material's index may not be infinite, and may not be missing.
     std::ofstream(dir / "inf.toml") << "[material]\nior = inf\n";
-    EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "inf.toml"); }), (dir / "inf.toml").string() + ": material.ior must be finite");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "inf.toml"); }),
+              (dir / "inf.toml").string() + ": material.ior must be finite");
     std::ofstream(dir / "none.toml") << "[material]\nname = \"glass\"\n";
-    EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "none.toml"); }), (dir / "none.toml").string() + ": material.ior is missing");
+    EXPECT_EQ(inputErrorOf([&] { pipeline::readMaterial(dir / "none.toml"); }),
+              (dir / "none.toml").string() + ": material.ior is missing");
 }
 
 TEST(TomlReader, NestingIsBoundedBeforeParsing) {
@@ -109,7 +115,8 @@ TEST(TomlReader, OnlyRegularFilesOfBoundedSize) {
     EXPECT_NE(inputErrorOf([&] { pipeline::parseTomlFile(dir / "job.toml"); }).find("job.toml: is a directory"),
               std::string::npos);
     test::writeBytes(dir / "big.toml", "# " + std::string(kMaxConfigBytes, 'x') + "\n");
-    EXPECT_NE(inputErrorOf([&] { pipeline::parseTomlFile(dir / "big.toml"); }).find("more than the"), std::string::npos);
+    EXPECT_NE(inputErrorOf([&] { pipeline::parseTomlFile(dir / "big.toml"); }).find("more than the"),
+              std::string::npos);
     EXPECT_NE(inputErrorOf([&] { pipeline::parseTomlFile(dir / "none.toml"); }).find("none.toml: no such file"),
               std::string::npos);
 }

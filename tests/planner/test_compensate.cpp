@@ -23,9 +23,12 @@ Heightmap randomSurface(int nx, int ny, double pixel, std::uint32_t seed, double
     std::uniform_real_distribution<double> u(0.0, 1.0);
     Heightmap h(nx, ny, pixel, 0.0, 0.0, 0.0);
     // A few smooth bumps and pits, plus noise of amplitude `rough`.
-    struct Bump { double x, y, a, w; };
+    struct Bump {
+        double x, y, a, w;
+    };
     std::vector<Bump> bumps;
-    for (int k = 0; k < 6; ++k) bumps.push_back({u(rng) * nx * pixel, u(rng) * ny * pixel, (u(rng) - 0.5) * 1.5, 0.1 + 0.4 * u(rng)});
+    for (int k = 0; k < 6; ++k)
+        bumps.push_back({u(rng) * nx * pixel, u(rng) * ny * pixel, (u(rng) - 0.5) * 1.5, 0.1 + 0.4 * u(rng)});
     for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) {
             double z = -3.0;
@@ -65,7 +68,8 @@ TEST(Compensate, ConeOnATiltedPlaneClosedForm) {
             const double expected = am < k ? am * r_tip : am * R - (R - r_tip) * k;
             for (int i = f.radius_px; i < n - f.radius_px; ++i) {
                 ASSERT_EQ(fast.at(i, 0), brute.at(i, 0));
-                ASSERT_NEAR(fast.at(i, 0) - s.at(i, 0), expected, 1e-12) << "angle " << angle_deg << " m " << m << " i " << i;
+                ASSERT_NEAR(fast.at(i, 0) - s.at(i, 0), expected, 1e-12)
+                    << "angle " << angle_deg << " m " << m << " i " << i;
             }
         }
     }
@@ -141,7 +145,9 @@ TEST(Compensate, FlatEndMillsEqualBruteForceExactlyWithHoles) {
     // The flat-level path (row segments) against every offset: a 1/8" end mill
     // whose shank is its cutting diameter (one level), one on a wider shank (two
     // levels), and a 1 mm one, on rough random surfaces with unconstrained holes.
-    struct Case { double d, shank, flute; };
+    struct Case {
+        double d, shank, flute;
+    };
     for (const Case c : {Case{3.175, 3.175, 12.0}, Case{0.5, 1.2, 0.4}, Case{1.0, 3.175, 3.0}}) {
         Tool tool;
         tool.shape = CutterShape::FlatEnd;
@@ -152,10 +158,12 @@ TEST(Compensate, FlatEndMillsEqualBruteForceExactlyWithHoles) {
         const Footprint f = makeFootprint(tool, pixel);
         Heightmap s = randomSurface(97, 61, pixel, 7, 0.3);
         std::mt19937 rng(3);
-        for (int k = 0; k < 200; ++k) s.at(static_cast<int>(rng() % 97), static_cast<int>(rng() % 61)) = -std::numeric_limits<double>::infinity();
+        for (int k = 0; k < 200; ++k)
+            s.at(static_cast<int>(rng() % 97), static_cast<int>(rng() % 61)) = -std::numeric_limits<double>::infinity();
         const Heightmap fast = compensate(s, f);
         const Heightmap brute = compensateBruteForce(s, f);
         EXPECT_EQ(fast.z_mm, brute.z_mm) << "d " << c.d << " shank " << c.shank;
-        EXPECT_LE(lastCompensateOffsetsPerSample(), 2.0 * (2 * f.radius_px + 1) * 2 + 1e-9);  // row segments, not offsets
+        EXPECT_LE(lastCompensateOffsetsPerSample(),
+                  2.0 * (2 * f.radius_px + 1) * 2 + 1e-9);  // row segments, not offsets
     }
 }

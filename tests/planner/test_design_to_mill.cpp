@@ -6,14 +6,14 @@
 #include <cstdlib>
 
 #include "caustic/core/decomposition/decompose.h"
+#include "caustic/core/decomposition/mixture_render.h"
 #include "caustic/core/io/image_io.h"
 #include "caustic/core/lens/lens_assembly.h"
 #include "caustic/core/simulation/metrics.h"
-#include "caustic/core/decomposition/mixture_render.h"
 #include "caustic/core/simulation/photon_tracer.h"
-#include "test_support.h"
-#include "caustic/planner/plan.h"
 #include "caustic/pipeline/config/machine_config.h"
+#include "caustic/planner/plan.h"
+#include "test_support.h"
 
 using namespace caustic;
 
@@ -89,12 +89,15 @@ TEST(DesignToMill, TheMilledLetterFStillThrowsAnF) {
     const double flipped_x = coarseCorrelation(test::mirroredImage(render, true), as_milled.irradiance);
     const double flipped_y = coarseCorrelation(test::mirroredImage(render, false), as_milled.irradiance);
     const double milled_vs_ideal = compareToTarget(ideal.irradiance, as_milled.irradiance).ssim;
-    std::printf("as milled: correlation %.3f with the mixture (%.3f mirrored in x, %.3f in y); SSIM %.3f against the "
-                "ideal lens's caustic\n",
-                same, flipped_x, flipped_y, milled_vs_ideal);
+    std::printf(
+        "as milled: correlation %.3f with the mixture (%.3f mirrored in x, %.3f in y); SSIM %.3f against the "
+        "ideal lens's caustic\n",
+        same, flipped_x, flipped_y, milled_vs_ideal);
     if (const char* dump = std::getenv("CAUSTIC_TEST_DUMP")) {
-        writePngGrey8(std::string(dump) + "/milled-f.png", encodeForDisplay(as_milled.irradiance, maxValue(as_milled.irradiance)));
-        writePngGrey8(std::string(dump) + "/ideal-f.png", encodeForDisplay(ideal.irradiance, maxValue(ideal.irradiance)));
+        writePngGrey8(std::string(dump) + "/milled-f.png",
+                      encodeForDisplay(as_milled.irradiance, maxValue(as_milled.irradiance)));
+        writePngGrey8(std::string(dump) + "/ideal-f.png",
+                      encodeForDisplay(ideal.irradiance, maxValue(ideal.irradiance)));
     }
     EXPECT_GT(same, 0.8);
     EXPECT_GT(same, flipped_x + 0.3);

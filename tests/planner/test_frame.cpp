@@ -29,7 +29,7 @@ TEST(Frame, HalfTurnAboutXMirrorsYAndFlipsZ) {
     const Point3 a = machineFromOptics(pl, {3.0, -2.0, 0.0});
     EXPECT_NEAR(a.x_mm, 4.0, 1e-12);
     EXPECT_NEAR(a.y_mm, 16.0, 1e-12);
-    EXPECT_NEAR(a.z_mm, -8.0, 1e-12);  // the flat face on the floor
+    EXPECT_NEAR(a.z_mm, -8.0, 1e-12);                          // the flat face on the floor
     const Point3 b = machineFromOptics(pl, {3.0, 8.0, -1.5});  // a point of the milled face, T = 1.5
     EXPECT_NEAR(b.y_mm, 6.0, 1e-12);
     EXPECT_NEAR(b.z_mm, -6.5, 1e-12);  // 1.5 above the floor

@@ -60,8 +60,7 @@ int bruteForceChords(const Path& p, const Lattice& L, const Band& b, std::int64_
     std::vector<std::pair<std::int64_t, std::int64_t>> pts;
     for (std::int64_t m = m0; m <= m1; ++m) {
         const double pz = pathHeightAt(p.s, p.z, m * L.xy_mm);
-        for (std::int64_t n = static_cast<std::int64_t>(std::floor((pz - 0.2) / L.z_mm));
-             n * L.z_mm <= pz + 0.2; ++n) {
+        for (std::int64_t n = static_cast<std::int64_t>(std::floor((pz - 0.2) / L.z_mm)); n * L.z_mm <= pz + 0.2; ++n) {
             const double e = n * L.z_mm - pz;
             if (e >= -b.below_mm - 1e-9 && e <= b.above_mm + 1e-9) pts.push_back({m, n});
         }

@@ -69,15 +69,15 @@ TEST(MachineLattice, CommonMultipleOfTheProgramUnitAndTheDriveStep) {
     Machine m;
     m.language = Language::Gcode;
     m.resolution_mm = 0.001;
-    m.mechanical_step_xy_mm = 0.004;   // 250 steps/mm
-    m.mechanical_step_z_mm = 0.0125;   // 80 steps/mm: 0.0125 is not a whole number of 0.001, 0.025 is
+    m.mechanical_step_xy_mm = 0.004;  // 250 steps/mm
+    m.mechanical_step_z_mm = 0.0125;  // 80 steps/mm: 0.0125 is not a whole number of 0.001, 0.025 is
     EXPECT_DOUBLE_EQ(machineLattice(m, Language::Gcode).xy_mm, 0.004);
     EXPECT_DOUBLE_EQ(machineLattice(m, Language::Gcode).z_mm, 0.025);
-    m.mechanical_step_xy_mm = 0.0;     // not known: the program's unit
+    m.mechanical_step_xy_mm = 0.0;  // not known: the program's unit
     EXPECT_DOUBLE_EQ(machineLattice(m, Language::Gcode).xy_mm, 0.001);
     m.mechanical_step_xy_mm = 0.0333;  // no common multiple up to 0.1 mm: the program's unit
     EXPECT_DOUBLE_EQ(machineLattice(m, Language::Gcode).xy_mm, 0.001);
-    m.rml_steps_per_mm = 40;           // RML-1 at 0.025 mm over a 0.004 mm step: 0.1 mm
+    m.rml_steps_per_mm = 40;  // RML-1 at 0.025 mm over a 0.004 mm step: 0.1 mm
     m.mechanical_step_xy_mm = 0.004;
     EXPECT_DOUBLE_EQ(machineLattice(m, Language::Rml1).xy_mm, 0.1);
     m.mechanical_step_z_mm = -0.001;

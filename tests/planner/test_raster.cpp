@@ -66,8 +66,10 @@ TEST(Raster, LinesAndLinksFollowTheCompensatedSurface) {
                     ++rapids;
                     EXPECT_EQ(m.to.z_mm, p.safe_z_mm);
                 } else {
-                    if (m.kind == MoveKind::Plunge) ++plunges;
-                    else ++cuts;
+                    if (m.kind == MoveKind::Plunge)
+                        ++plunges;
+                    else
+                        ++cuts;
                     // Every feed move ends on a sample, at its compensated height.
                     const long i = std::lround((m.to.x_mm - comp.x0_mm) / comp.pixel_mm - 0.5);
                     const long j = std::lround((m.to.y_mm - comp.y0_mm) / comp.pixel_mm - 0.5);

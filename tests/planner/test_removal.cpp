@@ -18,14 +18,18 @@ Surface bumpySurface(int n, double pixel, std::uint32_t seed) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     Surface s = makeSlab(n, n, pixel, 4.5);
-    struct Bump { double x, y, a, w; };
+    struct Bump {
+        double x, y, a, w;
+    };
     std::vector<Bump> bumps;
-    for (int k = 0; k < 8; ++k) bumps.push_back({u(rng) * n * pixel, u(rng) * n * pixel, (u(rng) - 0.5) * 2.0, 0.4 + 0.6 * u(rng)});
+    for (int k = 0; k < 8; ++k)
+        bumps.push_back({u(rng) * n * pixel, u(rng) * n * pixel, (u(rng) - 0.5) * 2.0, 0.4 + 0.6 * u(rng)});
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
             const Eigen::Vector2d p = s.sampleMm(i, j);
             double t = 4.5;
-            for (const Bump& b : bumps) t += b.a * std::exp(-((p.x() - b.x) * (p.x() - b.x) + (p.y() - b.y) * (p.y() - b.y)) / (b.w * b.w));
+            for (const Bump& b : bumps)
+                t += b.a * std::exp(-((p.x() - b.x) * (p.x() - b.x) + (p.y() - b.y) * (p.y() - b.y)) / (b.w * b.w));
             s.at(i, j) = static_cast<float>(t);
         }
     return s;
@@ -55,7 +59,9 @@ Planned plan(const Surface& s, const Tool& tool, char axis, double tolerance = 0
     return p;
 }
 
-Heightmap stockOver(const Heightmap& grid) { return Heightmap(grid.nx, grid.ny, grid.pixel_mm, grid.x0_mm, grid.y0_mm, 0.0); }
+Heightmap stockOver(const Heightmap& grid) {
+    return Heightmap(grid.nx, grid.ny, grid.pixel_mm, grid.x0_mm, grid.y0_mm, 0.0);
+}
 
 ToolpathPass layerOf(const ToolpathPass& pass, std::size_t l) {
     ToolpathPass out = pass;

@@ -148,9 +148,13 @@ TEST(SweptFace, MatchesBruteForceOnRandomMoves) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     for (double step : {0.0, 0.001, 0.01}) {
         for (int trial = 0; trial < 8; ++trial) {
-            TipSegment m{{0.5 + u(rng), 0.5 + u(rng), -1.0 + 0.5 * u(rng)}, {0.5 + u(rng), 0.5 + u(rng), -1.0 + 0.5 * u(rng)}};
+            TipSegment m{{0.5 + u(rng), 0.5 + u(rng), -1.0 + 0.5 * u(rng)},
+                         {0.5 + u(rng), 0.5 + u(rng), -1.0 + 0.5 * u(rng)}};
             if (trial == 0) m.to_mm.x_mm = m.from_mm.x_mm, m.to_mm.y_mm = m.from_mm.y_mm;  // a plunge
-            if (trial == 1) m.to_mm.z_mm = m.from_mm.z_mm + 5.0 * std::hypot(m.to_mm.x_mm - m.from_mm.x_mm, m.to_mm.y_mm - m.from_mm.y_mm);  // steeper than the cone
+            if (trial == 1)
+                m.to_mm.z_mm =
+                    m.from_mm.z_mm + 5.0 * std::hypot(m.to_mm.x_mm - m.from_mm.x_mm,
+                                                      m.to_mm.y_mm - m.from_mm.y_mm);  // steeper than the cone
             const NodeGrid g = gridOver(0.0, 0.0, 2.0, 2.0, 0.05);
             SweptFaceOptions o;
             o.mechanical_step_mm = step;
@@ -219,13 +223,15 @@ TEST(SweptFace, AgreesWithTheRemovalSimulation) {
     planned.passes.push_back(planFinePass(comp, tool, Machine{}, ro));
     const Heightmap top(part.nx, part.ny, part.pixel_mm, part.x0_mm, part.y0_mm, 0.0);
     const Heightmap r = removeMaterial(top, planned, tool);
-    const Heightmap e = sweptFace(toolpathSegments(planned), tool, {part.nx, part.ny, part.pixel_mm, part.x0_mm, part.y0_mm});
+    const Heightmap e =
+        sweptFace(toolpathSegments(planned), tool, {part.nx, part.ny, part.pixel_mm, part.x0_mm, part.y0_mm});
     double steepest = 0.0;
     for (const ToolpathPass& ps : planned.passes)
         for (std::size_t k = 1; k < ps.moves.size(); ++k) {
             const Point3 &a = ps.moves[k - 1].to, &b = ps.moves[k].to;
             const double len = std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm);
-            if (len > 0.0 && ps.moves[k].kind == MoveKind::Cut) steepest = std::max(steepest, std::abs(b.z_mm - a.z_mm) / len);
+            if (len > 0.0 && ps.moves[k].kind == MoveKind::Cut)
+                steepest = std::max(steepest, std::abs(b.z_mm - a.z_mm) / len);
         }
     double below = 0.0;
     for (std::size_t n = 0; n < e.z_mm.size(); ++n) {
@@ -292,7 +298,7 @@ TEST(SweptFace, MechanicalStepLeavesAStaircase) {
         const double steps = b.at(i, j) / 0.01;
         if (std::abs(steps - std::round(steps)) < 1e-9) treads.insert(std::lround(steps));
     }
-    EXPECT_GT(most, 0.004);  // the steps show
+    EXPECT_GT(most, 0.004);                                      // the steps show
     EXPECT_NEAR(static_cast<double>(treads.size()), 21.0, 1.0);  // 2 mm at 0.1 mm/mm: twenty 0.01 mm risers
 }
 

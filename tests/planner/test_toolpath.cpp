@@ -8,10 +8,10 @@ using namespace caustic::planner;
 
 TEST(Toolpath, PassLengthSplitsRapidFromFeed) {
     ToolpathPass pass;
-    pass.moves = {{MoveKind::Rapid, {3, 4, 5}},    // 5 + ... from (0,0,5): 5
-                  {MoveKind::Plunge, {3, 4, 1}},   // 4
-                  {MoveKind::Cut, {6, 8, 1}},      // 5
-                  {MoveKind::Rapid, {6, 8, 5}}};   // 4
+    pass.moves = {{MoveKind::Rapid, {3, 4, 5}},   // 5 + ... from (0,0,5): 5
+                  {MoveKind::Plunge, {3, 4, 1}},  // 4
+                  {MoveKind::Cut, {6, 8, 1}},     // 5
+                  {MoveKind::Rapid, {6, 8, 5}}};  // 4
     const PathLength len = passLength(pass, {0, 0, 5});
     EXPECT_DOUBLE_EQ(len.total_mm, 18.0);
     EXPECT_DOUBLE_EQ(len.feed_mm, 9.0);

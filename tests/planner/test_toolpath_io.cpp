@@ -79,8 +79,9 @@ TEST(ToolpathFile, MalformedFilesNameTheLine) {
         return std::string();
     };
     const std::string head = "caustic-toolpath 1\nmachine m\ntool t\npark 0 0 5\n";
-    const std::string pass = "pass fine\naxis x\nstepover_mm 0.02\nfeed_mm_s 5\nplunge_feed_mm_s 1\nrapid_mm_s 100\n"
-                             "spindle_rpm 20000\nsafe_z_mm 5\nlayers 0\n";
+    const std::string pass =
+        "pass fine\naxis x\nstepover_mm 0.02\nfeed_mm_s 5\nplunge_feed_mm_s 1\nrapid_mm_s 100\n"
+        "spindle_rpm 20000\nsafe_z_mm 5\nlayers 0\n";
     EXPECT_EQ(error(head + pass + "moves 1\nC 1 2 3\nend\n"), "");
     EXPECT_NE(error("G0 X1\n").find("t.ctp:1"), std::string::npos);
     EXPECT_NE(error(head + pass + "moves 2\nC 1 2 3\nend\n").find("t.ctp:16"), std::string::npos);

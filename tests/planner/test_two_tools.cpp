@@ -4,13 +4,13 @@
 #include <random>
 
 #include "caustic/core/util/error.h"
+#include "caustic/pipeline/config/machine_config.h"
 #include "caustic/planner/compensate.h"
 #include "caustic/planner/frame.h"
 #include "caustic/planner/plan.h"
 #include "caustic/planner/raster.h"
 #include "caustic/planner/removal.h"
 #include "caustic/planner/touch_off.h"
-#include "caustic/pipeline/config/machine_config.h"
 #include "test_support.h"
 
 using namespace caustic;
@@ -43,8 +43,10 @@ Part lPocketWithGroove() {
     Part p{Heightmap(600, 480, kPixel, 0.0, 0.0, -3.0)};
     for (int j = 0; j < p.h.ny; ++j)
         for (int i = 0; i < p.h.nx; ++i) {
-            if (i < 100 || j < 100) p.h.at(i, j) = 0.0;
-            else if (i >= 400 && i < 420 && j >= 140) p.h.at(i, j) = -5.0;
+            if (i < 100 || j < 100)
+                p.h.at(i, j) = 0.0;
+            else if (i >= 400 && i < 420 && j >= 140)
+                p.h.at(i, j) = -5.0;
         }
     return p;
 }
@@ -85,7 +87,8 @@ Milled millBothWays(const Part& part, double tolerance_mm, const RestOptions& ro
 // The deepest cut below part + leave, or below the stock's top where that is higher (> 0: a gouge).
 double gougeMm(const Heightmap& milled, const Heightmap& part, double leave) {
     double g = -1e9;
-    for (std::size_t k = 0; k < part.z_mm.size(); ++k) g = std::max(g, std::min(part.z_mm[k] + leave, 0.0) - milled.z_mm[k]);
+    for (std::size_t k = 0; k < part.z_mm.size(); ++k)
+        g = std::max(g, std::min(part.z_mm[k] + leave, 0.0) - milled.z_mm[k]);
     return g;
 }
 }  // namespace
@@ -148,7 +151,8 @@ TEST(TwoTools, TheRestCutsLittleAndLeavesAtMostItsToleranceMoreThanTheFullDraftN
     EXPECT_LE(gougeMm(r.fine_two, part.h, 0.0), 1e-9);
     // The rest after the end mill: nowhere more than its tolerance above what the engraving cutter's own full draft leaves.
     double worst = -1e9;
-    for (std::size_t k = 0; k < part.h.z_mm.size(); ++k) worst = std::max(worst, r.after_rest.z_mm[k] - r.after_draft.z_mm[k]);
+    for (std::size_t k = 0; k < part.h.z_mm.size(); ++k)
+        worst = std::max(worst, r.after_rest.z_mm[k] - r.after_draft.z_mm[k]);
     EXPECT_LE(worst, ro.tolerance_mm + 1e-9);
     // It cuts a small part of what the full draft cuts.
     const Point3 park{0, 0, Machine{}.safe_z_mm};
@@ -250,20 +254,23 @@ TEST(TwoTools, PlanSurfaceRoughsRestsAndFinishesWithFiguresPerPass) {
     PlanOptions bad = o;
     bad.rough_tool = cone;
     bad.rough_tool->name = "another cone";
-    EXPECT_NE(caustic::test::inputErrorOf([&] { planSurface(s, Machine{}, cone, stock, bad, "test"); }).find("flat or ball"),
-              std::string::npos);
+    EXPECT_NE(
+        caustic::test::inputErrorOf([&] { planSurface(s, Machine{}, cone, stock, bad, "test"); }).find("flat or ball"),
+        std::string::npos);
     bad.rough_tool = roughTool();
     bad.rough_tool->draft.leave_mm = 0.1;
-    EXPECT_NE(caustic::test::inputErrorOf([&] { planSurface(s, Machine{}, cone, stock, bad, "test"); }).find("leave_mm"),
-              std::string::npos);
+    EXPECT_NE(
+        caustic::test::inputErrorOf([&] { planSurface(s, Machine{}, cone, stock, bad, "test"); }).find("leave_mm"),
+        std::string::npos);
 }
 
 TEST(TwoTools, NoTouchOffPointWhenThePassesCutTheWholeTop) {
     Toolpath path;
     ToolpathPass p;
-    p.moves = {{MoveKind::Rapid, {1.0, 1.0, 5.0}}, {MoveKind::Plunge, {1.0, 1.0, -1.0}}, {MoveKind::Cut, {19.0, 19.0, -1.0}}};
+    p.moves = {
+        {MoveKind::Rapid, {1.0, 1.0, 5.0}}, {MoveKind::Plunge, {1.0, 1.0, -1.0}}, {MoveKind::Cut, {19.0, 19.0, -1.0}}};
     path.passes = {p};
-    EXPECT_FALSE(touchOffPoint(path, {1.0}, 20.0, 20.0).has_value());  // cut out to 0 .. 20
+    EXPECT_FALSE(touchOffPoint(path, {1.0}, 20.0, 20.0).has_value());        // cut out to 0 .. 20
     const std::optional<Point3> t = touchOffPoint(path, {1.0}, 30.0, 20.0);  // a 10 mm strip on the right
     ASSERT_TRUE(t.has_value());
     EXPECT_DOUBLE_EQ(t->x_mm, 25.0);

@@ -103,8 +103,8 @@ inline void expectRoundTrip(const planner::Toolpath& path, const std::vector<pos
                 }
             }
             if (m.kind != planner::MoveKind::Rapid) {
-            EXPECT_TRUE(moves[at].spindle_on) << pass.name << " move " << i;
-        }
+                EXPECT_TRUE(moves[at].spindle_on) << pass.name << " move " << i;
+            }
             ++at;
         }
     }

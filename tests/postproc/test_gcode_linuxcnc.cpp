@@ -23,7 +23,8 @@ TEST(GcodeLinuxCnc, Rs274ReadsTheProgramAsOurParserDoes) {
     test::TempDir dir;
     const Program p = writeGcode(test::sampleToolpath(false), test::egxOptions());
     test::writeBytes(dir / "job.nc", p.text);
-    const std::string cmd = "cd '" + dir.path().string() + "' && rs274 -g job.nc canon.txt < /dev/null > rs274.log 2>&1";
+    const std::string cmd =
+        "cd '" + dir.path().string() + "' && rs274 -g job.nc canon.txt < /dev/null > rs274.log 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << test::readBytes(dir / "rs274.log");
     const std::string canon = test::readBytes(dir / "canon.txt");
     EXPECT_EQ(canon.find("error"), std::string::npos) << canon.substr(0, 2000);

@@ -9,7 +9,7 @@ using namespace caustic::postproc;
 using caustic::planner::Point3;
 
 TEST(MachineUnits, HeightsRoundUpAndXyToNearest) {
-    EXPECT_EQ(quantise({0.1, 0.2, 0.1}, 0.01, 1.0), (StepPoint{10, 20, 10}));    // 0.1 is 10 steps, not 11
+    EXPECT_EQ(quantise({0.1, 0.2, 0.1}, 0.01, 1.0), (StepPoint{10, 20, 10}));  // 0.1 is 10 steps, not 11
     EXPECT_EQ(quantise({1.234, -1.236, -0.501}, 0.01, 0.0), (StepPoint{123, -124, -50}));
     EXPECT_EQ(quantise({0, 0, -0.509}, 0.01, 0.0).z, -50);
     EXPECT_EQ(quantise({0, 0, 0.5001}, 0.01, 0.0).z, 51);

@@ -38,30 +38,30 @@ TEST(Rml1Parser, MovesSpeedsAndSpindle) {
     ASSERT_TRUE(p.errors.empty()) << p.errors.front().describe();
     ASSERT_EQ(p.moves.size(), 8u);
     auto at = [&](std::size_t k) { return p.moves[k].to_mm; };
-    EXPECT_EQ(at(0), (planner::Point3{0, 0, 5}));           // PU: up where it is, at !VZ
+    EXPECT_EQ(at(0), (planner::Point3{0, 0, 5}));  // PU: up where it is, at !VZ
     EXPECT_EQ(p.moves[0].feed_mm_s, 4.0);
-    EXPECT_EQ(at(1), (planner::Point3{1, 2, 5}));           // PU 100,200 at VS
+    EXPECT_EQ(at(1), (planner::Point3{1, 2, 5}));  // PU 100,200 at VS
     EXPECT_EQ(p.moves[1].feed_mm_s, 20.0);
-    EXPECT_EQ(at(2), (planner::Point3{1, 2, -1}));          // PD: down to !PZ's first height
+    EXPECT_EQ(at(2), (planner::Point3{1, 2, -1}));  // PD: down to !PZ's first height
     EXPECT_EQ(at(3), (planner::Point3{3, 2, -1}));
-    EXPECT_EQ(at(4), (planner::Point3{3, 2.5, -0.2}));      // Z at V
+    EXPECT_EQ(at(4), (planner::Point3{3, 2.5, -0.2}));  // Z at V
     EXPECT_EQ(p.moves[4].feed_mm_s, 10.5);
-    EXPECT_NEAR(at(5).x_mm, 3.1, 1e-12);                     // relative
+    EXPECT_NEAR(at(5).x_mm, 3.1, 1e-12);  // relative
     EXPECT_NEAR(at(5).z_mm, -0.15, 1e-12);
     EXPECT_FALSE(p.moves[5].spindle_on);
     EXPECT_TRUE(p.moves[6].spindle_on);
     EXPECT_DOUBLE_EQ(p.moves[6].spindle_rpm, 30000.0);
     EXPECT_NEAR(at(7).z_mm, -0.15 + 0.03 + 0.06, 1e-12);
-    EXPECT_EQ(p.moves[6].command, p.moves[7].command);      // one Z command, two moves
+    EXPECT_EQ(p.moves[6].command, p.moves[7].command);  // one Z command, two moves
     // Kinds, boundaries, repeatability.
     const Program& g = p.program;
     ASSERT_EQ(g.commands.size(), 20u);
-    EXPECT_EQ(g.commands[0].kind, CommandKind::Setup);       // the empty command
-    EXPECT_FALSE(g.commands[2].repeatable);                  // ^IN
+    EXPECT_EQ(g.commands[0].kind, CommandKind::Setup);  // the empty command
+    EXPECT_FALSE(g.commands[2].repeatable);             // ^IN
     EXPECT_EQ(commandBody(g, 13), "Z300,250,-20");
     EXPECT_EQ(g.commands[13].kind, CommandKind::Cut);
     EXPECT_TRUE(g.commands[13].repeatable);
-    EXPECT_FALSE(g.commands[15].repeatable);                 // a relative move
+    EXPECT_FALSE(g.commands[15].repeatable);  // a relative move
     EXPECT_EQ(g.commands[18].kind, CommandKind::Dwell);
     EXPECT_TRUE(p.final_state.spindle_on);
     EXPECT_FALSE(p.final_state.absolute);
@@ -91,9 +91,10 @@ TEST(Rml1Parser, ReportsLineAndColumn) {
 }
 
 TEST(GcodeParser, MovesModesAndSpindle) {
-    const ParsedProgram p = parseProgram(Language::Gcode,
-                                         "%\n(header)\nN10 G21 G90 G94 ; comment\nG17\nM5\nG0 Z5\nS12000 M3\nG4 P1.5\n"
-                                         "G1 X1 Y2 Z-0.5 F120\nX2\nG91 G1 Y1\nG90\ng0 x0 y0 z10\nG20\nG0 X1\nG21\nM2\n");
+    const ParsedProgram p =
+        parseProgram(Language::Gcode,
+                     "%\n(header)\nN10 G21 G90 G94 ; comment\nG17\nM5\nG0 Z5\nS12000 M3\nG4 P1.5\n"
+                     "G1 X1 Y2 Z-0.5 F120\nX2\nG91 G1 Y1\nG90\ng0 x0 y0 z10\nG20\nG0 X1\nG21\nM2\n");
     ASSERT_TRUE(p.errors.empty()) << p.errors.front().describe();
     ASSERT_EQ(p.moves.size(), 6u);
     EXPECT_EQ(p.moves[0].motion, Motion::Rapid);
@@ -106,7 +107,7 @@ TEST(GcodeParser, MovesModesAndSpindle) {
     EXPECT_EQ(p.moves[2].to_mm, (planner::Point3{2, 2, -0.5}));  // modal G1
     EXPECT_EQ(p.moves[3].to_mm, (planner::Point3{2, 3, -0.5}));  // relative
     EXPECT_EQ(p.moves[4].to_mm, (planner::Point3{0, 0, 10}));    // lower-case words
-    EXPECT_DOUBLE_EQ(p.moves[5].to_mm.x_mm, 25.4);              // inches
+    EXPECT_DOUBLE_EQ(p.moves[5].to_mm.x_mm, 25.4);               // inches
     const Program& g = p.program;
     EXPECT_EQ(g.commands[0].kind, CommandKind::Comment);
     EXPECT_EQ(g.commands[1].kind, CommandKind::Comment);

@@ -56,8 +56,8 @@ planner::Toolpath goldenToolpath() {
     p.rapid_mm_s = 25.0;
     p.spindle_rpm = 20000.0;
     p.safe_z_mm = 5.0;
-    p.moves = {{MoveKind::Rapid, {10.0, 20.0, 5.0}},   {MoveKind::Plunge, {10.0, 20.0, -0.5}},
-               {MoveKind::Cut, {10.5, 20.0, -0.5041}}, {MoveKind::Cut, {11.0, 20.0, -0.5}},
+    p.moves = {{MoveKind::Rapid, {10.0, 20.0, 5.0}},    {MoveKind::Plunge, {10.0, 20.0, -0.5}},
+               {MoveKind::Cut, {10.5, 20.0, -0.5041}},  {MoveKind::Cut, {11.0, 20.0, -0.5}},
                {MoveKind::Cut, {11.0, 20.02, -0.4953}}, {MoveKind::Rapid, {11.0, 20.02, 5.0}}};
     t.passes = {p};
     return t;
@@ -76,11 +76,28 @@ class Writers : public ::testing::TestWithParam<Language> {};
 // at the end spindle off, up to the park height, then across.
 TEST(Rml1Writer, GoldenProgram) {
     const Program p = writeRml1(goldenToolpath(), test::egxOptions());
-    const std::vector<std::string> expected = {
-        "",          "^IN",          "!MC0",         "PA",   "!PZ500,500", "!VZ25",       "PU",
-        "V25",       "Z1000,2000,500", "!RC9",       "!MC1", "W2000",      "V2",          "Z1000,2000,-50",
-        "V5",        "Z1100,2000,-50", "Z1100,2002,-49", "V25", "Z1100,2002,500", "!MC0", "Z1100,2002,2000",
-        "Z0,9500,2000"};
+    const std::vector<std::string> expected = {"",
+                                               "^IN",
+                                               "!MC0",
+                                               "PA",
+                                               "!PZ500,500",
+                                               "!VZ25",
+                                               "PU",
+                                               "V25",
+                                               "Z1000,2000,500",
+                                               "!RC9",
+                                               "!MC1",
+                                               "W2000",
+                                               "V2",
+                                               "Z1000,2000,-50",
+                                               "V5",
+                                               "Z1100,2000,-50",
+                                               "Z1100,2002,-49",
+                                               "V25",
+                                               "Z1100,2002,500",
+                                               "!MC0",
+                                               "Z1100,2002,2000",
+                                               "Z0,9500,2000"};
     EXPECT_EQ(bodies(p), expected);
     // Kinds and passes as a streamer sees them.
     ASSERT_EQ(p.commands.size(), expected.size());
@@ -93,8 +110,7 @@ TEST(Rml1Writer, GoldenProgram) {
     EXPECT_EQ(p.passes[0].first_command, 7u);
     EXPECT_EQ(p.passes[0].end_command, 19u);
     EXPECT_NEAR(p.passes[0].spindle_rpm, 8000.0 + 8.0 / 14.0 * 22000.0, 1e-9);
-    for (std::size_t i = 0; i < p.commands.size(); ++i)
-        EXPECT_EQ(p.commands[i].pass, (i >= 7 && i < 19) ? 0 : -1) << i;
+    for (std::size_t i = 0; i < p.commands.size(); ++i) EXPECT_EQ(p.commands[i].pass, (i >= 7 && i < 19) ? 0 : -1) << i;
     EXPECT_EQ(p.quantisation.merged_points, 1u);
     EXPECT_NEAR(p.quantisation.max_z_raise_mm, 0.0053, 1e-9);
     EXPECT_EQ(p.quantisation.max_xy_error_mm, 0.0);
@@ -168,8 +184,8 @@ TEST_P(Writers, RoundTripWithinHalfAStep) {
         test::expectRoundTrip(t, parsed.moves, step, above, GetParam() == Language::Rml1);
         if (on_grid) {
             EXPECT_LT(p.quantisation.max_xy_error_mm, 1e-9);
-        }
-        else EXPECT_NEAR(p.quantisation.max_xy_error_mm, std::hypot(0.00337, 0.00337), 1e-6);
+        } else
+            EXPECT_NEAR(p.quantisation.max_xy_error_mm, std::hypot(0.00337, 0.00337), 1e-6);
         EXPECT_GE(p.quantisation.max_z_raise_mm, 0.0);
         EXPECT_LT(p.quantisation.max_z_raise_mm, above);
         EXPECT_EQ(p.quantisation.points, t.passes[0].moves.size() + t.passes[1].moves.size());
@@ -192,9 +208,11 @@ TEST_P(Writers, MergingStaysAboveThePathWithinTheTolerance) {
                 for (const CanonicalMove& c : parsed.moves) {
                     if (c.motion != Motion::Feed || c.from_mm.y_mm != c.to_mm.y_mm) continue;
                     if (std::abs(c.to_mm.y_mm - m.to.y_mm) > 0.5 * step) continue;
-                    const double lo = std::min(c.from_mm.x_mm, c.to_mm.x_mm), hi = std::max(c.from_mm.x_mm, c.to_mm.x_mm);
+                    const double lo = std::min(c.from_mm.x_mm, c.to_mm.x_mm),
+                                 hi = std::max(c.from_mm.x_mm, c.to_mm.x_mm);
                     if (m.to.x_mm < lo - 0.5 * step || m.to.x_mm > hi + 0.5 * step || hi == lo) continue;
-                    const double s = std::clamp((m.to.x_mm - c.from_mm.x_mm) / (c.to_mm.x_mm - c.from_mm.x_mm), 0.0, 1.0);
+                    const double s =
+                        std::clamp((m.to.x_mm - c.from_mm.x_mm) / (c.to_mm.x_mm - c.from_mm.x_mm), 0.0, 1.0);
                     const double z = c.from_mm.z_mm + s * (c.to_mm.z_mm - c.from_mm.z_mm);
                     if (z >= m.to.z_mm - 1e-9 && z <= m.to.z_mm + step + tol + 1e-9) under = true;
                 }
@@ -331,13 +349,14 @@ TEST_P(Writers, RefusesMalformedToolpaths) {
 TEST(Rml1Writer, ClampsSpeedsToTheMachine) {
     PostOptions o = test::egxOptions();
     planner::Toolpath t = test::sampleToolpath();
-    t.passes[1].feed_mm_s = 250.0;       // above max_feed_xy_mm_s = 100
-    t.passes[1].plunge_feed_mm_s = 45.0; // above max_feed_z_mm_s = 30
+    t.passes[1].feed_mm_s = 250.0;        // above max_feed_xy_mm_s = 100
+    t.passes[1].plunge_feed_mm_s = 45.0;  // above max_feed_z_mm_s = 30
     const Program p = writeRml1(t, o);
     const ParsedProgram parsed = parseOk(p);
     for (const CanonicalMove& m : parsed.moves) {
         EXPECT_LE(m.feed_mm_s, o.machine.max_feed_xy_mm_s);
-        const double len = std::hypot(m.to_mm.x_mm - m.from_mm.x_mm, m.to_mm.y_mm - m.from_mm.y_mm, m.to_mm.z_mm - m.from_mm.z_mm);
+        const double len =
+            std::hypot(m.to_mm.x_mm - m.from_mm.x_mm, m.to_mm.y_mm - m.from_mm.y_mm, m.to_mm.z_mm - m.from_mm.z_mm);
         if (len > 0) {
             EXPECT_LE(m.feed_mm_s * std::abs(m.to_mm.z_mm - m.from_mm.z_mm) / len, o.machine.max_feed_z_mm_s + 1e-9);
         }

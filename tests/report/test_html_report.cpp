@@ -84,7 +84,8 @@ TEST(SurfacePictures, ColourBarIsWellFormedWithTicksInRange) {
     std::vector<std::string> ticks;
     bool label = false;
     for (const auto& e : doc) {
-        if (e.name == "text" && e.attributes.count("class") && e.attributes.at("class") == "tick") ticks.push_back(e.text);
+        if (e.name == "text" && e.attributes.count("class") && e.attributes.at("class") == "tick")
+            ticks.push_back(e.text);
         if (e.name == "text" && e.text == "T (mm)") label = true;
     }
     EXPECT_TRUE(label);
@@ -118,7 +119,8 @@ TEST(HtmlReport, SelfContainedEscapedAndRelative) {
     EXPECT_EQ(html.find("https:"), std::string::npos);
     EXPECT_EQ(report::imageSources(r), (std::vector<std::string>{"design/caustic.png", "report/plot.svg"}));
 
-    for (const std::string bad : {"/etc/x.png", "../x.png", "a/../../x.png", "http://example.com/x.png", "data:x", ""}) {
+    for (const std::string bad :
+         {"/etc/x.png", "../x.png", "a/../../x.png", "http://example.com/x.png", "data:x", ""}) {
         report::HtmlReport b = r;
         std::get<report::HtmlFigures>(b.sections[0].blocks[1]).images[0].src = bad;
         EXPECT_THROW(report::renderHtml(b), InputError) << bad;

@@ -150,7 +150,8 @@ TEST(SvgPlot, TheDocumentIsWellFormedAndThePointsAreWhereTheAxesSay) {
     // One labelled tick per tick value on each axis.
     std::vector<std::string> labels;
     for (const XmlElement& e : doc)
-        if (e.name == "text" && e.attributes.count("class") && e.attributes.at("class") == "tick") labels.push_back(e.text);
+        if (e.name == "text" && e.attributes.count("class") && e.attributes.at("class") == "tick")
+            labels.push_back(e.text);
     EXPECT_EQ(labels, (std::vector<std::string>{"0", "2", "4", "6", "8", "10", "0", "20", "40", "60", "80", "100"}));
 }
 

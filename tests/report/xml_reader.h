@@ -57,16 +57,24 @@ class XmlReader {
             const std::size_t semi = raw.find(';', i);
             if (semi == std::string::npos) fail("unterminated entity");
             const std::string e = raw.substr(i + 1, semi - i - 1);
-            if (e == "amp") out += '&';
-            else if (e == "lt") out += '<';
-            else if (e == "gt") out += '>';
-            else if (e == "quot") out += '"';
-            else if (e == "apos") out += '\'';
+            if (e == "amp")
+                out += '&';
+            else if (e == "lt")
+                out += '<';
+            else if (e == "gt")
+                out += '>';
+            else if (e == "quot")
+                out += '"';
+            else if (e == "apos")
+                out += '\'';
             else if (e.size() > 1 && e[0] == '#') {
                 const long v = e[1] == 'x' ? std::stol(e.substr(2), nullptr, 16) : std::stol(e.substr(1));
-                if (v < 128) out += static_cast<char>(v);
-                else out += '?';
-            } else fail("unknown entity &" + e + ";");
+                if (v < 128)
+                    out += static_cast<char>(v);
+                else
+                    out += '?';
+            } else
+                fail("unknown entity &" + e + ";");
             i = semi;
         }
         return out;

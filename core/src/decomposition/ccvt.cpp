@@ -5,8 +5,8 @@
 #include <numeric>
 #include <string>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/decomposition/point_grid.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic {
 namespace {
@@ -142,8 +142,7 @@ class CcvtSolver {
     // energy. Capacities are untouched.
     int swapPair(int i, int j) {
         const Eigen::Vector2d si = result_.sites[i], sj = result_.sites[j];
-        auto gains = [&](int a, const Eigen::Vector2d& own, const Eigen::Vector2d& other,
-                         std::vector<Candidate>& out) {
+        auto gains = [&](int a, const Eigen::Vector2d& own, const Eigen::Vector2d& other, std::vector<Candidate>& out) {
             out.clear();
             double best = -std::numeric_limits<double>::infinity();
             for (int slot = 0; slot < static_cast<int>(members_[a].size()); ++slot) {

@@ -4,12 +4,12 @@
 
 #include <algorithm>
 #include <chrono>
-#include <sstream>
 #include <cmath>
+#include <sstream>
 #include <string>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/decomposition/sampling.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic {
 namespace {
@@ -50,14 +50,13 @@ Decomposition decompose(const Target& target, const DecomposeOptions& o, const P
     spdlog::debug("drew {} samples in {:.3f} s", samples.size(), out.timings.sampling_s);
 
     t0 = std::chrono::steady_clock::now();
-    const std::int64_t budget =
-        std::min<std::int64_t>({o.samples, static_cast<std::int64_t>(o.gaussians) * o.ccvt_points_per_site,
-                                o.ccvt_max_points});
+    const std::int64_t budget = std::min<std::int64_t>(
+        {o.samples, static_cast<std::int64_t>(o.gaussians) * o.ccvt_points_per_site, o.ccvt_max_points});
     // A whole number of points per site, so that every site holds exactly as many.
     const std::int64_t ccvt_count = std::max<std::int64_t>(o.gaussians, budget - budget % o.gaussians);
     const std::vector<Eigen::Vector2f> sub = strideSubsample(samples, ccvt_count);
-    const Ccvt ccvt = computeCcvt(sub, o.gaussians, {o.ccvt_max_iterations, o.ccvt_neighbours},
-                                  [&](double f) { report("ccvt", f); });
+    const Ccvt ccvt =
+        computeCcvt(sub, o.gaussians, {o.ccvt_max_iterations, o.ccvt_neighbours}, [&](double f) { report("ccvt", f); });
     report("ccvt", 1.0);
     out.ccvt_iterations = ccvt.iterations;
     out.ccvt_converged = ccvt.converged;
@@ -80,8 +79,9 @@ Decomposition decompose(const Target& target, const DecomposeOptions& o, const P
     for (int k = 0; k < o.iterations; ++k) {
         out.em.push_back(em.iterate());
         const EmIterationStats& s = out.em.back();
-        spdlog::debug("EM {:3d}: log-likelihood {:.6f}, orphans {}, {:.1f} candidates / {:.1f} active per sample, {:.3f} s",
-                      k, s.log_likelihood, s.orphans, s.mean_candidates, s.mean_active, s.seconds);
+        spdlog::debug(
+            "EM {:3d}: log-likelihood {:.6f}, orphans {}, {:.1f} candidates / {:.1f} active per sample, {:.3f} s", k,
+            s.log_likelihood, s.orphans, s.mean_candidates, s.mean_active, s.seconds);
         report("em", static_cast<double>(k + 1) / (o.iterations + 1));
     }
     out.em.push_back(em.evaluate());

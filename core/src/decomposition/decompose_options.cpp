@@ -12,7 +12,8 @@ namespace caustic {
 void validate(const DecomposeOptions& o) {
     auto fail = [](const std::string& what) { throw InputError(what); };
     if (o.gaussians < 1) fail("number of Gaussians must be at least 1, got " + std::to_string(o.gaussians));
-    if (o.gaussians > 1'000'000) fail("number of Gaussians must be at most 1000000, got " + std::to_string(o.gaussians));
+    if (o.gaussians > 1'000'000)
+        fail("number of Gaussians must be at most 1000000, got " + std::to_string(o.gaussians));
     if (o.samples < 1) fail("number of samples must be at least 1, got " + std::to_string(o.samples));
     if (o.samples > 1'000'000'000) fail("number of samples must be at most 1e9, got " + std::to_string(o.samples));
     if (o.gaussians > o.samples)

@@ -37,8 +37,8 @@ SymmetricEigen2 eigenSymmetric2(const Eigen::Matrix2d& m) {
 
 void checkCovariance(const Eigen::Matrix2d& cov, const std::string& what) {
     std::ostringstream msg;
-    msg << what << ": covariance [[" << cov(0, 0) << ", " << cov(0, 1) << "], [" << cov(1, 0) << ", "
-        << cov(1, 1) << "]] mm^2 ";
+    msg << what << ": covariance [[" << cov(0, 0) << ", " << cov(0, 1) << "], [" << cov(1, 0) << ", " << cov(1, 1)
+        << "]] mm^2 ";
     if (!cov.allFinite()) throw InputError(msg.str() + "is not finite");
     const double scale = std::abs(cov(0, 0)) + std::abs(cov(1, 1));
     if (std::abs(cov(0, 1) - cov(1, 0)) > 1e-9 * scale) throw InputError(msg.str() + "is not symmetric");

@@ -24,9 +24,14 @@ Image renderMixture(const GaussianMixture& mixture, const Target& grid, double c
         const double hx = cutoff * std::sqrt(a), hy = cutoff * std::sqrt(c);
         // Pixel columns grow with x; rows grow downwards (row 0 is the top, y = H).
         const Eigen::Vector2d rel = g.mean_mm - grid.origin_mm;
-        Prepared k{g.mean_mm.x(), g.mean_mm.y(), c / det, -b / det, a / det,
+        Prepared k{g.mean_mm.x(),
+                   g.mean_mm.y(),
+                   c / det,
+                   -b / det,
+                   a / det,
                    g.weight * p * p / (2.0 * std::numbers::pi * std::sqrt(det)),
-                   static_cast<int>(std::floor((rel.x() - hx) / p)), static_cast<int>(std::floor((rel.x() + hx) / p)),
+                   static_cast<int>(std::floor((rel.x() - hx) / p)),
+                   static_cast<int>(std::floor((rel.x() + hx) / p)),
                    static_cast<int>(std::floor((grid.height_mm - rel.y() - hy) / p)),
                    static_cast<int>(std::floor((grid.height_mm - rel.y() + hy) / p))};
         k.x0 = std::max(k.x0, 0);

@@ -6,8 +6,7 @@
 
 namespace caustic {
 
-PointGrid::PointGrid(std::span<const Eigen::Vector2d> points, double per_cell)
-    : points_(points.begin(), points.end()) {
+PointGrid::PointGrid(std::span<const Eigen::Vector2d> points, double per_cell) : points_(points.begin(), points.end()) {
     if (points_.empty()) {
         start_.assign(2, 0);
         return;

@@ -31,8 +31,7 @@ struct KernelTerms {
 KernelTerms kernelTerms(const Gaussian& g) {
     const double a = g.cov_mm2(0, 0), b = 0.5 * (g.cov_mm2(0, 1) + g.cov_mm2(1, 0)), c = g.cov_mm2(1, 1);
     const double det = a * c - b * b;
-    return {c / det, -b / det, a / det,
-            std::log(g.weight) - std::log(2.0 * std::numbers::pi) - 0.5 * std::log(det)};
+    return {c / det, -b / det, a / det, std::log(g.weight) - std::log(2.0 * std::numbers::pi) - 0.5 * std::log(det)};
 }
 
 // e^t for t in [-c^2/2, 0], to about 1e-7 relative: 2^i 2^f with i the nearest
@@ -44,16 +43,19 @@ inline float expNegative(float t) {
     const float r = (y + 12582912.0f) - 12582912.0f;  // round to nearest (1.5 * 2^23 trick)
     const float f = (y - r) * 0.693147181f;           // in [-ln2/2, ln2/2]
     const float p =
-        1.0f + f * (1.0f + f * (0.5f + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 + f * (1.0f / 720 + f * (1.0f / 5040)))))));
+        1.0f +
+        f * (1.0f +
+             f * (0.5f + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 + f * (1.0f / 720 + f * (1.0f / 5040)))))));
     const int bits = (static_cast<int>(r) + 127) << 23;
     return p * std::bit_cast<float>(bits);
 }
 
 // The kernel values of `count` candidates at (x, y): the Mahalanobis test and
 // the exponential, zero beyond the cut-off, with no branch, so it vectorises.
-__attribute__((target_clones("avx2", "default"))) void kernelValues(int count, float x, float y, const float* __restrict mx, const float* __restrict my,
-                  const float* __restrict ia, const float* __restrict ib2, const float* __restrict ic,
-                  const float* __restrict norm, float c2, float* __restrict v) {
+__attribute__((target_clones("avx2", "default"))) void kernelValues(
+    int count, float x, float y, const float* __restrict mx, const float* __restrict my, const float* __restrict ia,
+    const float* __restrict ib2, const float* __restrict ic, const float* __restrict norm, float c2,
+    float* __restrict v) {
     for (int k = 0; k < count; ++k) {
         const float dx = x - mx[k], dy = y - my[k];
         const float q = ia[k] * dx * dx + ib2[k] * dx * dy + ic[k] * dy * dy;
@@ -241,9 +243,8 @@ EmIterationStats SparseEm::pass(bool update) {
         return {n, count};
     };
     std::vector<double> sums;
-    EmIterationStats stats =
-        blockedPass(samples_, static_cast<int>(kernels_.size()), blocks_, update, index_.max_per_cell, accumulators_,
-                    sums, visit);
+    EmIterationStats stats = blockedPass(samples_, static_cast<int>(kernels_.size()), blocks_, update,
+                                         index_.max_per_cell, accumulators_, sums, visit);
     if (update) stats.starved_kernels = applyMStep(sums, kernels_, options_);
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return stats;

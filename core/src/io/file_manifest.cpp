@@ -78,7 +78,8 @@ std::vector<ManifestEntry> manifestFromJson(const nlohmann::json& j, const std::
             bad();
         const std::string hex = e.at("fnv1a64").get<std::string>();
         if (hex.size() != 16 || hex.find_first_not_of("0123456789abcdef") != std::string::npos) bad();
-        out.push_back({e.at("path").get<std::string>(), e.at("bytes").get<std::uint64_t>(), std::stoull(hex, nullptr, 16)});
+        out.push_back(
+            {e.at("path").get<std::string>(), e.at("bytes").get<std::uint64_t>(), std::stoull(hex, nullptr, 16)});
     }
     return out;
 }

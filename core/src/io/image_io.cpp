@@ -78,8 +78,7 @@ bool pngReadHeader(png_structp png, png_infop info, PngLayout* layout) {
     if (setjmp(png_jmpbuf(png))) return false;
     png_read_info(png, info);
     int bit_depth = 0, color_type = 0;
-    png_get_IHDR(png, info, &layout->width, &layout->height, &bit_depth, &color_type, nullptr,
-                 nullptr, nullptr);
+    png_get_IHDR(png, info, &layout->width, &layout->height, &bit_depth, &color_type, nullptr, nullptr, nullptr);
     if (color_type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
     if (color_type == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(png);
     if (png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
@@ -127,8 +126,7 @@ void checkSize(const std::string& name, std::uint64_t width, std::uint64_t heigh
                          (options.why_min_side.empty() ? std::string() : " (" + options.why_min_side + ")"));
 }
 
-Image decodePng(const std::filesystem::path& path, const std::string& bytes,
-                const ImageLoadOptions& options) {
+Image decodePng(const std::filesystem::path& path, const std::string& bytes, const ImageLoadOptions& options) {
     const std::string name = path.string();
     // The PNG standard puts IHDR first: refuse an impossible size from its
     // bytes, before libpng reads on or anything is allocated.
@@ -147,8 +145,7 @@ Image decodePng(const std::filesystem::path& path, const std::string& bytes,
     png_set_user_limits(guard.png, 0x7fffffff, 0x7fffffff);
 
     PngLayout layout{};
-    if (!pngReadHeader(guard.png, guard.info, &layout))
-        throw InputError(name + ": not a valid PNG: " + err.message);
+    if (!pngReadHeader(guard.png, guard.info, &layout)) throw InputError(name + ": not a valid PNG: " + err.message);
     checkSize(name, layout.width, layout.height, options);
 
     std::vector<unsigned char> buffer(layout.row_bytes * layout.height);
@@ -185,8 +182,7 @@ Image decodePng(const std::filesystem::path& path, const std::string& bytes,
     return image;
 }
 
-Image decodeJpeg(const std::filesystem::path& path, const std::string& bytes,
-                 const ImageLoadOptions& options) {
+Image decodeJpeg(const std::filesystem::path& path, const std::string& bytes, const ImageLoadOptions& options) {
     const std::string name = path.string();
     const auto* data = reinterpret_cast<const stbi_uc*>(bytes.data());
     const int size = static_cast<int>(bytes.size());
@@ -200,8 +196,8 @@ Image decodeJpeg(const std::filesystem::path& path, const std::string& bytes,
     Image image(w, h);
     for (std::size_t i = 0; i < image.pixels.size(); ++i) {
         const stbi_uc* p = pixels + i * c;
-        image.pixels[i] = c >= 3 ? static_cast<float>(luminanceFromLinearRgb(table[p[0]], table[p[1]], table[p[2]]))
-                                 : table[p[0]];
+        image.pixels[i] =
+            c >= 3 ? static_cast<float>(luminanceFromLinearRgb(table[p[0]], table[p[1]], table[p[2]])) : table[p[0]];
     }
     stbi_image_free(pixels);
     return image;
@@ -216,11 +212,11 @@ void pngWrite(png_structp png, png_bytep data, png_size_t length) {
 
 void pngFlush(png_structp) {}
 
-bool pngWriteAll(png_structp png, png_infop info, int width, int height, int bit_depth, int color_type,
-                 png_bytepp rows, png_uint_32 pixels_per_metre) {
+bool pngWriteAll(png_structp png, png_infop info, int width, int height, int bit_depth, int color_type, png_bytepp rows,
+                 png_uint_32 pixels_per_metre) {
     if (setjmp(png_jmpbuf(png))) return false;
-    png_set_IHDR(png, info, width, height, bit_depth, color_type, PNG_INTERLACE_NONE,
-                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(png, info, width, height, bit_depth, color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
     if (pixels_per_metre > 0) png_set_pHYs(png, info, pixels_per_metre, pixels_per_metre, PNG_RESOLUTION_METER);
     png_write_info(png, info);
@@ -242,7 +238,7 @@ std::string encodePng(int width, int height, int bit_depth, int color_type, int 
     std::vector<png_bytep> rows(height);
     for (int y = 0; y < height; ++y) rows[y] = buffer.data() + y * row_bytes;
     const bool ok = info && pngWriteAll(png, info, width, height, bit_depth, color_type, rows.data(),
-                                         static_cast<png_uint_32>(std::lround(std::max(0.0, pixels_per_mm) * 1000.0)));
+                                        static_cast<png_uint_32>(std::lround(std::max(0.0, pixels_per_mm) * 1000.0)));
     png_destroy_write_struct(&png, info ? &info : nullptr);
     if (!ok) throw std::runtime_error(std::string("PNG encoding failed: ") + err.message);
     return out;
@@ -269,7 +265,8 @@ std::string encodePngGrey8(const Image& display, double pixels_per_mm) {
     if (!(pixels_per_mm >= 0.0 && pixels_per_mm <= 1e6))  // pHYs holds 32 bits of pixels per metre
         throw InputError("a PNG's scale must be in [0, 1e6] pixels per mm, got " + general(pixels_per_mm));
     std::vector<unsigned char> buffer(display.pixels.size());
-    for (std::size_t i = 0; i < buffer.size(); ++i) buffer[i] = static_cast<unsigned char>(quantise(display.pixels[i], 256));
+    for (std::size_t i = 0; i < buffer.size(); ++i)
+        buffer[i] = static_cast<unsigned char>(quantise(display.pixels[i], 256));
     return encodePng(display.width, display.height, 8, PNG_COLOR_TYPE_GRAY, 1, buffer, pixels_per_mm);
 }
 

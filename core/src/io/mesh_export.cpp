@@ -1,10 +1,10 @@
 #include "caustic/core/io/mesh_export.h"
 
 // OpenMesh's IO header must come before its mesh kernels.
+#include <spdlog/spdlog.h>
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/System/omstream.hh>
-#include <spdlog/spdlog.h>
 
 #include <Eigen/Geometry>
 
@@ -72,9 +72,12 @@ MeshFormat parseMeshFormat(const std::string& name) {
 
 std::string toString(MeshFormat format) {
     switch (format) {
-        case MeshFormat::Stl: return "stl";
-        case MeshFormat::Obj: return "obj";
-        case MeshFormat::Ply: return "ply";
+        case MeshFormat::Stl:
+            return "stl";
+        case MeshFormat::Obj:
+            return "obj";
+        case MeshFormat::Ply:
+            return "ply";
     }
     return "?";
 }
@@ -102,8 +105,9 @@ SurfaceMesh meshSurface(const Surface& s, const MeshOptions& o) {
     const double cx = cellCount(W, o.grid_mm), cy = cellCount(H, o.grid_mm);
     const double wanted = 2.0 * cx * cy + 6.0 * (cx + cy);
     if (wanted > static_cast<double>(o.max_triangles) || cx > 1e8 || cy > 1e8)
-        throw InputError("mesh grid_mm " + general(o.grid_mm) + " over " + general(W) + " x " + general(H) + " mm needs " +
-                         general(wanted) + " triangles, more than the limit of " + std::to_string(o.max_triangles));
+        throw InputError("mesh grid_mm " + general(o.grid_mm) + " over " + general(W) + " x " + general(H) +
+                         " mm needs " + general(wanted) + " triangles, more than the limit of " +
+                         std::to_string(o.max_triangles));
     const int nx = static_cast<int>(cx), ny = static_cast<int>(cy);
     const double sx = W / nx, sy = H / ny, x0 = s.origin_mm.x(), y0 = s.origin_mm.y();
     const int vx = nx + 1;  // vertices per grid row
@@ -245,10 +249,11 @@ SurfaceMesh meshSurface(const Surface& s, const MeshOptions& o) {
     r.max_mm = hi.cast<double>();
     r.volume_mm3 = meshVolumeMm3(m);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    spdlog::debug("mesh: {} x {} cells of {:.4f} x {:.4f} mm, {} triangles, {} vertices, max deviation {:.2e} mm at "
-                  "({:.3f}, {:.3f}) mm, rms {:.2e} mm, volume {:.3f} mm^3, {:.2f} s",
-                  nx, ny, sx, sy, r.triangles, r.vertices, r.max_deviation_mm, r.max_deviation_at_mm.x(),
-                  r.max_deviation_at_mm.y(), r.rms_deviation_mm, r.volume_mm3, r.seconds);
+    spdlog::debug(
+        "mesh: {} x {} cells of {:.4f} x {:.4f} mm, {} triangles, {} vertices, max deviation {:.2e} mm at "
+        "({:.3f}, {:.3f}) mm, rms {:.2e} mm, volume {:.3f} mm^3, {:.2f} s",
+        nx, ny, sx, sy, r.triangles, r.vertices, r.max_deviation_mm, r.max_deviation_at_mm.x(),
+        r.max_deviation_at_mm.y(), r.rms_deviation_mm, r.volume_mm3, r.seconds);
     return out;
 }
 
@@ -335,18 +340,21 @@ TriangleMesh readMesh(const std::filesystem::path& path) {
 }
 
 nlohmann::json toJson(const MeshReport& r) {
-    return {{"grid", {{"nx", r.grid_nx}, {"ny", r.grid_ny}, {"step_mm", {r.step_x_mm, r.step_y_mm}}}},
-            {"vertices", r.vertices},
-            {"triangles", r.triangles},
-            {"triangles_by_face", {{"milled", r.milled_triangles}, {"walls", r.wall_triangles}, {"flat", r.flat_triangles}}},
-            {"deviation_mm",
-             {{"max", r.max_deviation_mm},
-              {"max_at_mm", {r.max_deviation_at_mm.x(), r.max_deviation_at_mm.y()}},
-              {"rms", r.rms_deviation_mm},
-              {"measured", "vertical gap between the mesh and every surface sample"}}},
-            {"volume_mm3", r.volume_mm3},
-            {"bounds_mm", {{"min", {r.min_mm.x(), r.min_mm.y(), r.min_mm.z()}}, {"max", {r.max_mm.x(), r.max_mm.y(), r.max_mm.z()}}}},
-            {"seconds", r.seconds}};
+    return {
+        {"grid", {{"nx", r.grid_nx}, {"ny", r.grid_ny}, {"step_mm", {r.step_x_mm, r.step_y_mm}}}},
+        {"vertices", r.vertices},
+        {"triangles", r.triangles},
+        {"triangles_by_face",
+         {{"milled", r.milled_triangles}, {"walls", r.wall_triangles}, {"flat", r.flat_triangles}}},
+        {"deviation_mm",
+         {{"max", r.max_deviation_mm},
+          {"max_at_mm", {r.max_deviation_at_mm.x(), r.max_deviation_at_mm.y()}},
+          {"rms", r.rms_deviation_mm},
+          {"measured", "vertical gap between the mesh and every surface sample"}}},
+        {"volume_mm3", r.volume_mm3},
+        {"bounds_mm",
+         {{"min", {r.min_mm.x(), r.min_mm.y(), r.min_mm.z()}}, {"max", {r.max_mm.x(), r.max_mm.y(), r.max_mm.z()}}}},
+        {"seconds", r.seconds}};
 }
 
 }  // namespace caustic

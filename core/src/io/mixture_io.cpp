@@ -48,9 +48,11 @@ GaussianMixture mixtureFromJson(const nlohmann::json& j, const std::string& sour
     GaussianMixture m;
     m.width_mm = finiteNumber(j, "width_mm", source);
     m.height_mm = finiteNumber(j, "height_mm", source);
-    if (!(m.width_mm > 0.0) || !(m.height_mm > 0.0)) throw InputError(source + ": width_mm and height_mm must be positive");
+    if (!(m.width_mm > 0.0) || !(m.height_mm > 0.0))
+        throw InputError(source + ": width_mm and height_mm must be positive");
     if (j.contains("mirrored_for_mirror")) {  // absent in older files: made for a lens
-        if (!j.at("mirrored_for_mirror").is_boolean()) throw InputError(source + ": mirrored_for_mirror must be true or false");
+        if (!j.at("mirrored_for_mirror").is_boolean())
+            throw InputError(source + ": mirrored_for_mirror must be true or false");
         m.mirrored_for_mirror = j.at("mirrored_for_mirror").get<bool>();
     }
     if (!j.contains("gaussians") || !j.at("gaussians").is_array() || j.at("gaussians").empty())
@@ -86,22 +88,26 @@ nlohmann::json decompositionToJson(const Decomposition& d, const DecomposeOption
         orphans.push_back(s.orphans);
     }
     j["log_likelihood"] = ll;
-    j["log_likelihood_units"] = "mean ln(density in mm^-2) over covered samples, before each update; last entry: final kernels";
+    j["log_likelihood_units"] =
+        "mean ln(density in mm^-2) over covered samples, before each update; last entry: final kernels";
     j["orphan_samples"] = orphans;
     const EmIterationStats& last = d.em.back();
     j["orphan_fraction"] = static_cast<double>(last.orphans) / static_cast<double>(o.samples);
     j["starved_kernels"] = d.em.size() > 1 ? d.em[d.em.size() - 2].starved_kernels : 0;
-    j["em_cost"] = {{"mean_candidates_per_sample", last.mean_candidates},
-                    {"mean_active_per_sample", last.mean_active}};
+    j["em_cost"] = {{"mean_candidates_per_sample", last.mean_candidates}, {"mean_active_per_sample", last.mean_active}};
     j["ccvt"] = {{"points", d.ccvt_points}, {"iterations", d.ccvt_iterations}, {"converged", d.ccvt_converged}};
-    j["parameters"] = {{"gaussians", o.gaussians},     {"samples", o.samples},   {"iterations", o.iterations},
-                       {"seed", o.seed},               {"isotropic", o.isotropic}, {"cutoff", o.cutoff},
+    j["parameters"] = {{"gaussians", o.gaussians},
+                       {"samples", o.samples},
+                       {"iterations", o.iterations},
+                       {"seed", o.seed},
+                       {"isotropic", o.isotropic},
+                       {"cutoff", o.cutoff},
                        {"eigenvalue_floor_px2", o.eigenvalue_floor_px2}};
     nlohmann::json per_iteration = nlohmann::json::array();
     for (const EmIterationStats& s : d.em) per_iteration.push_back(s.seconds);
-    j["timing_s"] = {{"sampling", d.timings.sampling_s}, {"ccvt", d.timings.ccvt_s},
+    j["timing_s"] = {{"sampling", d.timings.sampling_s},    {"ccvt", d.timings.ccvt_s},
                      {"initial_kernels", d.timings.init_s}, {"em", d.timings.em_s},
-                     {"em_per_pass", per_iteration},     {"total", d.timings.total_s}};
+                     {"em_per_pass", per_iteration},        {"total", d.timings.total_s}};
     return j;
 }
 

@@ -60,8 +60,8 @@ FloatMap decodePfm(const std::string& bytes, const std::string& name, std::int64
         throw InputError(name + ": PFM data is truncated (" + std::to_string(bytes.size() - pos) + " bytes, expected " +
                          std::to_string(count * 4) + ")");
     if (bytes.size() - pos > count * 4)
-        throw InputError(name + ": PFM has " + std::to_string(bytes.size() - pos - count * 4) +
-                         " bytes after its " + w + " x " + h + " samples (not a single map, or a wrong header)");
+        throw InputError(name + ": PFM has " + std::to_string(bytes.size() - pos - count * 4) + " bytes after its " +
+                         w + " x " + h + " samples (not a single map, or a wrong header)");
     FloatMap map;
     map.width = static_cast<int>(width);
     map.height = static_cast<int>(height);

@@ -56,15 +56,16 @@ std::string readInputFile(const std::filesystem::path& path, std::string_view wh
         if (errno == ENOENT || errno == ENOTDIR) refuse(path, "no such file");
         const int err = errno;
         struct stat st {};
-        if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) refuse(path, notAFile(st.st_mode, what));  // a socket
+        if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+            refuse(path, notAFile(st.st_mode, what));  // a socket
         refuse(path, std::string("cannot open for reading: ") + std::strerror(err));
     }
     struct stat st {};
     if (::fstat(f.fd, &st) != 0) refuse(path, std::string("cannot read: ") + std::strerror(errno));
     if (!S_ISREG(st.st_mode)) refuse(path, notAFile(st.st_mode, what));
     auto tooLarge = [&](std::uint64_t n) {
-        refuse(path, "is " + std::to_string(n) + " bytes, more than the " + std::to_string(max_bytes) + " allowed for " +
-                         std::string(what));
+        refuse(path, "is " + std::to_string(n) + " bytes, more than the " + std::to_string(max_bytes) +
+                         " allowed for " + std::string(what));
     };
     if (static_cast<std::uint64_t>(st.st_size) > max_bytes) tooLarge(static_cast<std::uint64_t>(st.st_size));
     std::string bytes(static_cast<std::size_t>(st.st_size), '\0');

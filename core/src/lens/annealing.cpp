@@ -60,8 +60,7 @@ struct Energy {
 
 }  // namespace
 
-double arrangementEnergy(const PatchGrid& grid, const std::vector<Eigen::Vector2d>& gradients,
-                         const AnnealOptions& o) {
+double arrangementEnergy(const PatchGrid& grid, const std::vector<Eigen::Vector2d>& gradients, const AnnealOptions& o) {
     assert(gradients.size() == static_cast<std::size_t>(grid.cells()));
     const Energy energy{grid, o.compatibility_weight, o.smoothness_weight};
     return energy.total(gradients) * energy.scale();
@@ -76,8 +75,9 @@ AnnealResult anneal(const PatchGrid& grid, const std::vector<Eigen::Vector2d>& m
     if (o.sweeps < 0 || !(o.initial_temperature >= 0.0) ||
         !(o.final_temperature_ratio > 0.0 && o.final_temperature_ratio <= 1.0) || o.swap_radius_cells < 1 ||
         !(o.compatibility_weight >= 0.0) || !(o.smoothness_weight >= 0.0))
-        throw InputError("annealing options out of range (sweeps >= 0, initial_temperature >= 0, "
-                         "0 < final_temperature_ratio <= 1, swap_radius_cells >= 1, weights >= 0)");
+        throw InputError(
+            "annealing options out of range (sweeps >= 0, initial_temperature >= 0, "
+            "0 < final_temperature_ratio <= 1, swap_radius_cells >= 1, weights >= 0)");
 
     const Energy energy{grid, o.compatibility_weight, o.smoothness_weight};
     const std::vector<Eigen::Vector2d> centres = grid.centresMm();

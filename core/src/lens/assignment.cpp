@@ -76,7 +76,8 @@ void solveBlock(const std::vector<Eigen::Vector2d>& centres, int grid_cols, cons
         for (int c = 0; c < b.cols; ++c) cells[r * b.cols + c] = (b.row0 + r) * grid_cols + b.col0 + c;
     std::vector<double> cost(static_cast<std::size_t>(n) * n);
     for (int i = 0; i < n; ++i)
-        for (int k = 0; k < n; ++k) cost[static_cast<std::size_t>(i) * n + k] = (centres[cells[i]] - means[kernels[k]]).squaredNorm();
+        for (int k = 0; k < n; ++k)
+            cost[static_cast<std::size_t>(i) * n + k] = (centres[cells[i]] - means[kernels[k]]).squaredNorm();
     const std::vector<int> match = solveAssignment(n, cost);
     for (int i = 0; i < n; ++i) out[cells[i]] = kernels[match[i]];
 }
@@ -127,8 +128,8 @@ std::vector<int> assignKernels(const std::vector<Eigen::Vector2d>& cell_centres,
     return out;
 }
 
-double assignmentCost(const std::vector<Eigen::Vector2d>& cell_centres, const std::vector<Eigen::Vector2d>& kernel_means,
-                      const std::vector<int>& kernel_of_cell) {
+double assignmentCost(const std::vector<Eigen::Vector2d>& cell_centres,
+                      const std::vector<Eigen::Vector2d>& kernel_means, const std::vector<int>& kernel_of_cell) {
     double total = 0.0;
     for (std::size_t c = 0; c < cell_centres.size(); ++c)
         total += (cell_centres[c] - kernel_means[kernel_of_cell[c]]).squaredNorm();

@@ -73,10 +73,10 @@ GradientIntegrator::GradientIntegrator(int nx, int ny) : nx_(nx), ny_(ny), plans
         FftwBuffer a(count), b(count);
         std::lock_guard lock(plannerMutex());
         // Unaligned: integrate() executes the plans on its own buffers.
-        plans_->forward = fftw_plan_r2r_2d(ny, nx, a.data, b.data, FFTW_REDFT10, FFTW_REDFT10,
-                                           FFTW_ESTIMATE | FFTW_UNALIGNED);
-        plans_->backward = fftw_plan_r2r_2d(ny, nx, a.data, b.data, FFTW_REDFT01, FFTW_REDFT01,
-                                            FFTW_ESTIMATE | FFTW_UNALIGNED);
+        plans_->forward =
+            fftw_plan_r2r_2d(ny, nx, a.data, b.data, FFTW_REDFT10, FFTW_REDFT10, FFTW_ESTIMATE | FFTW_UNALIGNED);
+        plans_->backward =
+            fftw_plan_r2r_2d(ny, nx, a.data, b.data, FFTW_REDFT01, FFTW_REDFT01, FFTW_ESTIMATE | FFTW_UNALIGNED);
     }
     if (!plans_->forward || !plans_->backward) throw std::runtime_error("FFTW could not plan the DCT");
     // Eigenvalues of the free-edge grid Laplacian: (2 - 2 cos(pi k / nx)) + (2 - 2 cos(pi l / ny)),
@@ -84,8 +84,8 @@ GradientIntegrator::GradientIntegrator(int nx, int ny) : nx_(nx), ny_(ny), plans
     plans_->inverse_eigenvalue.resize(count);
     for (int l = 0; l < ny; ++l)
         for (int k = 0; k < nx; ++k) {
-            const double lambda = (2.0 - 2.0 * std::cos(std::numbers::pi * k / nx)) +
-                                  (2.0 - 2.0 * std::cos(std::numbers::pi * l / ny));
+            const double lambda =
+                (2.0 - 2.0 * std::cos(std::numbers::pi * k / nx)) + (2.0 - 2.0 * std::cos(std::numbers::pi * l / ny));
             plans_->inverse_eigenvalue[static_cast<std::size_t>(l) * nx + k] =
                 (k == 0 && l == 0) ? 0.0 : 1.0 / (lambda * 4.0 * nx * ny);  // the constant mode: mean 0
         }

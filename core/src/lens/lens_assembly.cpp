@@ -15,9 +15,9 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
-#include "caustic/core/util/error.h"
 #include "caustic/core/lens/gradient_integration.h"
 #include "caustic/core/lens/micropatch.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic {
 namespace {
@@ -45,7 +45,8 @@ MicropatchOptions micropatchOptions(const AssemblyOptions& o) {
 }
 
 ProxyHeights optimiseHeights(const PatchGrid& grid, const std::vector<Eigen::Vector2d>& means,
-                             const std::vector<int>& kernel_of_cell, const LensOptics& optics, double base, int rounds) {
+                             const std::vector<int>& kernel_of_cell, const LensOptics& optics, double base,
+                             int rounds) {
     const int m = grid.cells();
     const std::vector<Eigen::Vector2d> centres = grid.centresMm();
     ProxyHeights out;
@@ -166,7 +167,9 @@ std::pair<double, double> levelPatches(Surface& s, const PatchGrid& grid, int n)
         const bool right = e.b == e.a + 1;
         const int i0 = col * n, j0 = row * n;
         for (int k = 0; k < n; ++k) {
-            auto at = [&](int step) -> double { return right ? s.at(i0 + n + step, j0 + k) : s.at(i0 + k, j0 + n + step); };
+            auto at = [&](int step) -> double {
+                return right ? s.at(i0 + n + step, j0 + k) : s.at(i0 + k, j0 + n + step);
+            };
             const double d = at(0) - at(-1) - 0.5 * ((at(-1) - at(-2)) + (at(1) - at(0)));
             after += d * d;
         }
@@ -195,7 +198,8 @@ Assembly assembleLens(const GaussianMixture& mixture, const AssemblyOptions& o, 
     validate(o);
     const int m = static_cast<int>(mixture.gaussians.size());
     if (m < 1) throw InputError("the mixture has no kernels");
-    if (!(mixture.width_mm > 0.0) || !(mixture.height_mm > 0.0)) throw InputError("the mixture has no target rectangle");
+    if (!(mixture.width_mm > 0.0) || !(mixture.height_mm > 0.0))
+        throw InputError("the mixture has no target rectangle");
     const int facets = facetsPerPatch(o);
     validateSurfaceSize(o, m);
     auto report = [&](std::string_view stage, double f) {
@@ -261,7 +265,8 @@ Assembly assembleLens(const GaussianMixture& mixture, const AssemblyOptions& o, 
             const double tc = a.heights.thickness_mm[c];
             // Design from the glass the proxy leaves at the patch's lowest corner.
             cell.base_thickness_mm = std::max(0.0, tc - 0.5 * o.patch_mm * (std::abs(g.x()) + std::abs(g.y())));
-            const Micropatch patch = designMicropatch(mixture.gaussians[a.kernel_of_cell[c]], centres[c], cell, &integrator);
+            const Micropatch patch =
+                designMicropatch(mixture.gaussians[a.kernel_of_cell[c]], centres[c], cell, &integrator);
             max_residual = std::max(max_residual, patch.residual_rms);
             double mean = 0.0;
             for (float v : patch.surface.thickness_mm) mean += v;

@@ -15,8 +15,8 @@ int facetsPerPatch(const AssemblyOptions& o) {
     const double ratio = o.patch_mm / o.pixel_mm;
     const int n = static_cast<int>(std::lround(ratio));
     if (n < 2 || std::abs(ratio - n) > 1e-6 * ratio)
-        throw InputError("the surface pixel (" + general(o.pixel_mm) + " mm) must divide the patch (" + general(o.patch_mm) +
-                         " mm) into at least 2 samples");
+        throw InputError("the surface pixel (" + general(o.pixel_mm) + " mm) must divide the patch (" +
+                         general(o.patch_mm) + " mm) into at least 2 samples");
     return n;
 }
 
@@ -29,8 +29,10 @@ AssemblyMode parseAssemblyMode(const std::string& name) {
 }
 
 void validate(const AssemblyOptions& o) {
-    if (!(o.patch_mm > 0.0) || !std::isfinite(o.patch_mm)) throw InputError("patch size must be > 0 mm, got " + general(o.patch_mm));
-    if (!(o.pixel_mm > 0.0) || !std::isfinite(o.pixel_mm)) throw InputError("surface pixel must be > 0 mm, got " + general(o.pixel_mm));
+    if (!(o.patch_mm > 0.0) || !std::isfinite(o.patch_mm))
+        throw InputError("patch size must be > 0 mm, got " + general(o.patch_mm));
+    if (!(o.pixel_mm > 0.0) || !std::isfinite(o.pixel_mm))
+        throw InputError("surface pixel must be > 0 mm, got " + general(o.pixel_mm));
     facetsPerPatch(o);
     if (!(o.base_thickness_mm >= 0.0) || !std::isfinite(o.base_thickness_mm))
         throw InputError("base thickness must be >= 0 mm, got " + general(o.base_thickness_mm));
@@ -49,9 +51,10 @@ void validateSurfaceSize(const AssemblyOptions& o, std::int64_t kernels) {
     const double n = std::round(o.patch_mm / o.pixel_mm);
     const double samples = static_cast<double>(kernels) * n * n;
     if (!(samples <= static_cast<double>(kMaxSurfaceSamples)))
-        throw InputError("the surface would have " + general(samples) + " samples (" + std::to_string(kernels) + " patches of " +
-                         general(n) + " x " + general(n) + " at " + general(o.pixel_mm) + " mm pixels), more than the " +
-                         std::to_string(kMaxSurfaceSamples) + " allowed; use a coarser surface pixel");
+        throw InputError("the surface would have " + general(samples) + " samples (" + std::to_string(kernels) +
+                         " patches of " + general(n) + " x " + general(n) + " at " + general(o.pixel_mm) +
+                         " mm pixels), more than the " + std::to_string(kMaxSurfaceSamples) +
+                         " allowed; use a coarser surface pixel");
 }
 
 const char* toString(PatchMap map) { return map == PatchMap::separable ? "separable" : "concentric"; }

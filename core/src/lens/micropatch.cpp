@@ -1,8 +1,8 @@
 #include "caustic/core/lens/micropatch.h"
 
 #include <algorithm>
-#include <memory>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -50,7 +50,8 @@ double truncatedNormalQuantile(double u, double k) {
         (normalCdf(mid) < target ? lo : hi) = mid;
     }
     double x = 0.5 * (lo + hi);
-    for (int i = 0; i < 2; ++i) x -= (normalCdf(x) - target) / (std::exp(-0.5 * x * x) / std::sqrt(2.0 * std::numbers::pi));
+    for (int i = 0; i < 2; ++i)
+        x -= (normalCdf(x) - target) / (std::exp(-0.5 * x * x) / std::sqrt(2.0 * std::numbers::pi));
     return x;
 }
 
@@ -106,7 +107,10 @@ Eigen::Vector3d flatFaceEntry(const Eigen::Vector3d& light, const Eigen::Vector3
     for (int iter = 0; iter < 60; ++iter) {
         const double ra = std::sqrt(a * a + ha2), rg = std::sqrt((d - a) * (d - a) + hg2);
         const double v = a / ra - ior * (d - a) / rg;
-        if (v > 0.0) hi = a; else lo = a;
+        if (v > 0.0)
+            hi = a;
+        else
+            lo = a;
         const double step = v / (ha2 / (ra * ra * ra) + ior * hg2 / (rg * rg * rg));
         // Newton converges quadratically; a few ulps of d is as close as rounding allows.
         if (std::abs(step) <= 4e-16 * d || hi - lo <= 4e-16 * d) {
@@ -134,16 +138,20 @@ void validate(const Gaussian& kernel, const MicropatchOptions& o) {
         throw InputError("patch size must be positive, got " + number(o.size_mm) + " mm");
     if (!(o.distance_mm > 0.0) || !std::isfinite(o.distance_mm))
         throw InputError("throw distance must be positive, got " + number(o.distance_mm) + " mm");
-    if (o.facets < 2 || o.facets > 4096) throw InputError("facets per side must be in [2, 4096], got " + std::to_string(o.facets));
-    if (!(o.ior > 1.0) || !std::isfinite(o.ior)) throw InputError("index of refraction must exceed 1, got " + number(o.ior));
+    if (o.facets < 2 || o.facets > 4096)
+        throw InputError("facets per side must be in [2, 4096], got " + std::to_string(o.facets));
+    if (!(o.ior > 1.0) || !std::isfinite(o.ior))
+        throw InputError("index of refraction must exceed 1, got " + number(o.ior));
     if (!(o.truncation_sigmas > 0.5) || o.truncation_sigmas > 8.0)
         throw InputError("truncation must be in (0.5, 8] sigma, got " + number(o.truncation_sigmas));
     if (!(o.base_thickness_mm >= 0.0) || !std::isfinite(o.base_thickness_mm))
         throw InputError("base thickness must be >= 0, got " + number(o.base_thickness_mm) + " mm");
     if (o.light.point && (!o.light.position_mm.allFinite() || !(o.light.position_mm.z() > 0.0)))
-        throw InputError("a point light must be above the lens (z > 0), got z = " + number(o.light.position_mm.z()) + " mm");
+        throw InputError("a point light must be above the lens (z > 0), got z = " + number(o.light.position_mm.z()) +
+                         " mm");
     if (o.refinements < 0 || o.refinements > 10) throw InputError("refinements must be in [0, 10]");
-    if (o.moment_corrections < 0 || o.moment_corrections > 10) throw InputError("moment corrections must be in [0, 10]");
+    if (o.moment_corrections < 0 || o.moment_corrections > 10)
+        throw InputError("moment corrections must be in [0, 10]");
     if (o.moment_corrections > 0 && o.correction_photons < 1000)
         throw InputError("correction photons must be at least 1000, got " + std::to_string(o.correction_photons));
 }
@@ -170,8 +178,9 @@ Micropatch designOnce(const Gaussian& kernel, const Eigen::Vector2d& centre, con
     std::vector<Eigen::Vector3d> wall(count);
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
-            const Eigen::Vector2d p = separable ? Eigen::Vector2d(kernel.mean_mm - root * Eigen::Vector2d(quantile[i], quantile[j]))
-                                                : wallPoint((i + 0.5) / n, (j + 0.5) / n, kernel.mean_mm, root, k);
+            const Eigen::Vector2d p =
+                separable ? Eigen::Vector2d(kernel.mean_mm - root * Eigen::Vector2d(quantile[i], quantile[j]))
+                          : wallPoint((i + 0.5) / n, (j + 0.5) / n, kernel.mean_mm, root, k);
             wall[j * n + i] = Eigen::Vector3d(p.x(), p.y(), wall_z);
         }
 
@@ -184,15 +193,17 @@ Micropatch designOnce(const Gaussian& kernel, const Eigen::Vector2d& centre, con
                 const Eigen::Vector3d g(origin.x() + (i + 0.5) * pitch, origin.y() + (j + 0.5) * pitch, -t[f]);
                 Eigen::Vector3d incident(0.0, 0.0, -1.0);
                 if (o.light.point)
-                    incident = (o.reflective ? g - o.light.position_mm
-                                             : g - flatFaceEntry(o.light.position_mm, g, o.ior)).normalized();
+                    incident =
+                        (o.reflective ? g - o.light.position_mm : g - flatFaceEntry(o.light.position_mm, g, o.ior))
+                            .normalized();
                 const Eigen::Vector3d outgoing = (wall[f] - g).normalized();
                 Eigen::Vector2d grad;
                 if (!facetGradient(incident, outgoing, o.ior, o.reflective, grad)) {
                     std::ostringstream msg;
                     msg << "the kernel at (" << kernel.mean_mm.x() << ", " << kernel.mean_mm.y()
                         << ") mm cannot be reached from the patch at (" << centre.x() << ", " << centre.y()
-                        << ") mm: the deviation exceeds what " << (o.reflective ? "a mirror" : "the glass") << " can give";
+                        << ") mm: the deviation exceeds what " << (o.reflective ? "a mirror" : "the glass")
+                        << " can give";
                     throw InputError(msg.str());
                 }
                 gx[f] = grad.x();
@@ -235,8 +246,7 @@ TraceResult traceMicropatch(const Micropatch& patch, const MicropatchOptions& o,
         // A lone patch inside a larger block: its milled face is lit through
         // the flat face beyond its own footprint, up to the lateral run of the
         // steepest ray through the thickest glass (air's angle bounds glass's).
-        const double thickest =
-            *std::max_element(patch.surface.thickness_mm.begin(), patch.surface.thickness_mm.end());
+        const double thickest = *std::max_element(patch.surface.thickness_mm.begin(), patch.surface.thickness_mm.end());
         const Eigen::Vector2d centre = patch.surface.origin_mm + Eigen::Vector2d::Constant(0.5 * o.size_mm);
         const double reach = (o.light.position_mm.head<2>() - centre).norm() + o.size_mm;
         t.emission_margin_mm = 1.5 * thickest * reach / o.light.position_mm.z() + 2.0 * patch.surface.pixel_mm;

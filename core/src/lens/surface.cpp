@@ -6,10 +6,10 @@
 #include <sstream>
 
 #include "caustic/core/io/atomic_file.h"
-#include "caustic/core/io/json_file.h"
-#include "caustic/core/util/error.h"
 #include "caustic/core/io/image_io.h"
+#include "caustic/core/io/json_file.h"
 #include "caustic/core/io/pfm.h"
+#include "caustic/core/util/error.h"
 
 namespace caustic {
 
@@ -57,7 +57,8 @@ void checkSurface(const Surface& s, const std::string& what) {
         throw InputError(what + ": base_thickness_mm must be >= 0, got " + std::to_string(s.base_thickness_mm));
     if (!(s.origin_mm.array().abs() <= kMaxSurfaceOriginMm).all())
         throw InputError(what + ": origin_mm must lie within " + std::to_string(int(kMaxSurfaceOriginMm)) +
-                         " mm of the axis, got (" + std::to_string(s.origin_mm.x()) + ", " + std::to_string(s.origin_mm.y()) + ")");
+                         " mm of the axis, got (" + std::to_string(s.origin_mm.x()) + ", " +
+                         std::to_string(s.origin_mm.y()) + ")");
     for (int j = 0; j < s.ny; ++j)
         for (int i = 0; i < s.nx; ++i) {
             const float t = s.at(i, j);
@@ -135,7 +136,8 @@ Surface readSurface(const std::filesystem::path& pfm) {
         s.origin_mm = Eigen::Vector2d(o[0].get<double>(), o[1].get<double>());
     }
     if (side.contains("reflective")) {
-        if (!side.at("reflective").is_boolean()) throw InputError(side_path.string() + ": \"reflective\" must be true or false");
+        if (!side.at("reflective").is_boolean())
+            throw InputError(side_path.string() + ": \"reflective\" must be true or false");
         s.reflective = side.at("reflective").get<bool>();
     }
     const double w = number("width_mm"), h = number("height_mm");

@@ -12,17 +12,13 @@
 namespace caustic {
 namespace {
 
-std::string sizeText(const Image& image) {
-    return std::to_string(image.width) + "x" + std::to_string(image.height);
-}
+std::string sizeText(const Image& image) { return std::to_string(image.width) + "x" + std::to_string(image.height); }
 
 void requireSameSize(const char* what, const Image& a, const Image& b) {
     if (a.width != b.width || a.height != b.height)
-        throw InputError(std::string(what) + ": image sizes differ (" + sizeText(a) + " vs " +
-                         sizeText(b) + ")");
+        throw InputError(std::string(what) + ": image sizes differ (" + sizeText(a) + " vs " + sizeText(b) + ")");
     if (a.empty())
-        throw InputError(std::string(what) + ": images are empty (" + sizeText(a) + " vs " +
-                         sizeText(b) + ")");
+        throw InputError(std::string(what) + ": images are empty (" + sizeText(a) + " vs " + sizeText(b) + ")");
 }
 
 // Window parameters of skimage's structural_similarity with gaussian_weights:
@@ -75,18 +71,14 @@ std::vector<double> gaussianFilter(const std::vector<double>& in, int width, int
         for (int x = 0; x < width; ++x) {
             double acc = in[idx(x, y)] * centre[0];
             for (int j = kRadius; j >= 1; --j)
-                acc += (in[idx(x, reflectIndex(y - j, height))] +
-                        in[idx(x, reflectIndex(y + j, height))]) *
-                       centre[-j];
+                acc += (in[idx(x, reflectIndex(y - j, height))] + in[idx(x, reflectIndex(y + j, height))]) * centre[-j];
             tmp[idx(x, y)] = acc;
         }
     for (int y = 0; y < height; ++y)
         for (int x = 0; x < width; ++x) {
             double acc = tmp[idx(x, y)] * centre[0];
             for (int j = kRadius; j >= 1; --j)
-                acc += (tmp[idx(reflectIndex(x - j, width), y)] +
-                        tmp[idx(reflectIndex(x + j, width), y)]) *
-                       centre[-j];
+                acc += (tmp[idx(reflectIndex(x - j, width), y)] + tmp[idx(reflectIndex(x + j, width), y)]) * centre[-j];
             out[idx(x, y)] = acc;
         }
     return out;
@@ -114,8 +106,8 @@ double ssim(const Image& a, const Image& b) {
     // skimage refuses images smaller than its window, and so do we: there
     // would be nothing left of the map after the border crop.
     if (a.width < kTaps || a.height < kTaps)
-        throw InputError("ssim: images must be at least " + std::to_string(kTaps) + "x" +
-                         std::to_string(kTaps) + ", got " + sizeText(a));
+        throw InputError("ssim: images must be at least " + std::to_string(kTaps) + "x" + std::to_string(kTaps) +
+                         ", got " + sizeText(a));
 
     const int w = a.width;
     const int h = a.height;
@@ -168,8 +160,8 @@ ImageComparison compareToTarget(const Image& target_linear, const Image& result_
     requireSameSize("compareToTarget", target_linear, result_linear);
     const double targetMax = maxValue(target_linear);
     if (!(targetMax > 0.0))
-        throw InputError("compareToTarget: the target has no positive pixel (maximum " +
-                         std::to_string(targetMax) + ")");
+        throw InputError("compareToTarget: the target has no positive pixel (maximum " + std::to_string(targetMax) +
+                         ")");
 
     // Same total flux, so the comparison is about where the light goes, not
     // how much of it the simulation traced. A black result cannot be scaled

@@ -23,7 +23,7 @@ namespace caustic {
 namespace {
 
 constexpr std::int64_t kMaxPhotons = 10'000'000'000'000;  // 1e13, a day at 100 M/s: a typo, not a job
-constexpr std::int64_t kMaxWallPixels = 100'000'000;     // each thread keeps an 8-byte copy of the wall
+constexpr std::int64_t kMaxWallPixels = 100'000'000;      // each thread keeps an 8-byte copy of the wall
 
 // Four doubles: one AVX register (two SSE2 ones in the default clones). The
 // smooth surface works on 4 x 4 blocks of samples, a row at a time. Vectors go
@@ -37,7 +37,8 @@ typedef long long V4i __attribute__((vector_size(32)));
 // and t[i+1] whose slopes there are the central differences; u runs over
 // [-1/2, 3/2] in the edge cells, which continue to the footprint's edge.
 [[gnu::always_inline]] inline void catmullRom(double u, V4& w, V4& slope) {
-    const V4 a = {-0.5, 1.5, -1.5, 0.5}, b = {1.0, -2.5, 2.0, -0.5}, c = {-0.5, 0.0, 0.5, 0.0}, d = {0.0, 1.0, 0.0, 0.0};
+    const V4 a = {-0.5, 1.5, -1.5, 0.5}, b = {1.0, -2.5, 2.0, -0.5}, c = {-0.5, 0.0, 0.5, 0.0},
+             d = {0.0, 1.0, 0.0, 0.0};
     w = ((a * u + b) * u + c) * u + d;
     slope = ((3.0 * a) * u + 2.0 * b) * u + c;
 }
@@ -70,10 +71,10 @@ struct Field {
     int di = 0, dj = 0;      // neighbour offsets: 0 along an axis with a single sample
     double ox = 0, oy = 0;   // lower-left corner of the footprint
     double p = 0, inv_p = 0;
-    double x1 = 0, y1 = 0;   // upper-right corner of the footprint
-    double max_slope = 0;    // bound on |grad T| over the footprint
-    double t_bound = 0;      // bound on T over the footprint
-    double t_max = 0;        // the largest sample
+    double x1 = 0, y1 = 0;  // upper-right corner of the footprint
+    double max_slope = 0;   // bound on |grad T| over the footprint
+    double t_bound = 0;     // bound on T over the footprint
+    double t_max = 0;       // the largest sample
 
     struct Value {
         double t, gx, gy;
@@ -285,9 +286,9 @@ struct Job {
     double distance = 250.0;  // flat face to wall
     bool reflective = false, point = false, fresnel = false;
     Eigen::Vector3d light = Eigen::Vector3d::Zero();
-    double light_norm = 1.0;  // r_c^3, r_c from the light to the lens centre: flat-face irradiance (r_c / r)^3
+    double light_norm = 1.0;           // r_c^3, r_c from the light to the lens centre: flat-face irradiance (r_c / r)^3
     double entry_transmittance = 1.0;  // collimated: Fresnel at normal incidence
-    double photon_area = 0.0;  // emitting area / photons: each photon's power at irradiance 1
+    double photon_area = 0.0;          // emitting area / photons: each photon's power at irradiance 1
     double wall_pixel_area = 0.0;
     double ref_x = 0, ref_y = 0;  // moments are accumulated about this point
     double tol = 0.0;             // intersection tolerance along the ray (mm)
@@ -295,15 +296,15 @@ struct Job {
     double emit_x = 0, emit_y = 0;  // lower-left corner of the strata
     double stratum_w = 0, stratum_h = 0;
     std::uint64_t seed = 0;
-    bool spread = false;           // a source with a size: each photon's direction drawn over its disc
-    double one_minus_cos = 0.0;    // 1 - cos(the source's angular radius)
+    bool spread = false;         // a source with a size: each photon's direction drawn over its disc
+    double one_minus_cos = 0.0;  // 1 - cos(the source's angular radius)
 };
 
 // Outcome of one photon's flight.
 struct Flight {
     Bin bin;
-    double x, y;   // landing point on the wall plane (valid for on/off image)
-    double power;  // power left at the end
+    double x, y;       // landing point on the wall plane (valid for on/off image)
+    double power;      // power left at the end
     double reflected;  // power lost to Fresnel reflections on the way
 };
 
@@ -381,8 +382,10 @@ struct Flight {
     for (int it = 0; it < 100; ++it) {
         const double gs = g(s, v);
         if (gs == 0.0) break;
-        if (gs < 0.0) lo = s;
-        else hi = s;
+        if (gs < 0.0)
+            lo = s;
+        else
+            hi = s;
         const double slope = adz - (v.gx * dx + v.gy * dy);
         double next = slope > 0.0 ? s - gs / slope : 0.5 * (lo + hi);
         if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
@@ -454,7 +457,7 @@ struct Batch {
     alignas(64) double ly[kBatch];
     alignas(64) double power[kBatch];      // power left at the end
     alignas(64) double reflected[kBatch];  // power lost to Fresnel reflections
-    alignas(64) double u1[kBatch];  // the source's draws (a source with a size)
+    alignas(64) double u1[kBatch];         // the source's draws (a source with a size)
     alignas(64) double u2[kBatch];
     alignas(64) std::int64_t bin[kBatch];
 };
@@ -709,8 +712,10 @@ void traceRow(const Job& job, std::int64_t row, Worker& worker, Accumulators& ac
         if (job.point || job.spread) {
             flyPoints(job, n, b);
         } else {
-            if (f.smooth) lookUpSmooth(f, n, b);
-            else lookUp(f, n, b);
+            if (f.smooth)
+                lookUpSmooth(f, n, b);
+            else
+                lookUp(f, n, b);
             if (job.reflective) {
                 reflectCollimated(job, n, b);
             } else {
@@ -797,7 +802,8 @@ void checkTrace(const Surface& s, const TraceOptions& o, const double* thickest_
             throw InputError("point light position must be finite, got (" + general(o.light_mm.x()) + ", " +
                              general(o.light_mm.y()) + ", " + general(o.light_mm.z()) + ") mm");
         if (!(o.light_mm.z() > 0.0))
-            throw InputError("point light must be above the flat face (z > 0), got z = " + general(o.light_mm.z()) + " mm");
+            throw InputError("point light must be above the flat face (z > 0), got z = " + general(o.light_mm.z()) +
+                             " mm");
     }
     const WallGrid& w = o.wall;
     if (!(w.pixel_mm > 0.0) || !std::isfinite(w.pixel_mm))

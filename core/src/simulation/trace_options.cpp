@@ -12,8 +12,10 @@ namespace caustic {
 
 const char* toString(SurfaceNormals normals) {
     switch (normals) {
-        case SurfaceNormals::bilinear: return "bilinear";
-        case SurfaceNormals::smooth: return "smooth";
+        case SurfaceNormals::bilinear:
+            return "bilinear";
+        case SurfaceNormals::smooth:
+            return "smooth";
     }
     return "?";
 }

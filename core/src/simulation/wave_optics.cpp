@@ -43,7 +43,7 @@ struct FftwfBuffer {
 // The smallest even n >= at_least whose only prime factors are 2, 3, 5, 7
 // (FFTW's fast sizes).
 int fastSize(long long at_least) {
-    for (long long n = std::max(2LL, at_least + (at_least & 1)); ; n += 2) {
+    for (long long n = std::max(2LL, at_least + (at_least & 1));; n += 2) {
         long long m = n;
         for (int p : {2, 3, 5, 7})
             while (m % p == 0) m /= p;
@@ -79,7 +79,8 @@ void checkOptions(const Surface& s, const WaveOptions& o) {
         throw InputError("wave window must have a finite corner and a positive size, got " + str(size.x()) + " x " +
                          str(size.y()) + " mm at (" + str(lo.x()) + ", " + str(lo.y()) + ")");
     const double tol = 1e-9 * std::max(1.0, s.widthMm() + s.heightMm());
-    const Eigen::Vector2d hi = lo + size, f0 = s.origin_mm, f1 = s.origin_mm + Eigen::Vector2d(s.widthMm(), s.heightMm());
+    const Eigen::Vector2d hi = lo + size, f0 = s.origin_mm,
+                          f1 = s.origin_mm + Eigen::Vector2d(s.widthMm(), s.heightMm());
     if (lo.x() < f0.x() - tol || lo.y() < f0.y() - tol || hi.x() > f1.x() + tol || hi.y() > f1.y() + tol)
         throw InputError("wave window [" + str(lo.x()) + ", " + str(hi.x()) + "] x [" + str(lo.y()) + ", " +
                          str(hi.y()) + "] mm is not inside the surface's footprint [" + str(f0.x()) + ", " +
@@ -111,7 +112,8 @@ WallGrid boxGrid(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double pi
     g.pixel_mm = pixel_mm;
     const Eigen::Vector2d size = hi - lo;
     if (size.x() / pixel_mm * (size.y() / pixel_mm) > 1e8)
-        throw InputError("wall grid of the window's light at " + str(pixel_mm) + " mm pixels is larger than 1e8 pixels");
+        throw InputError("wall grid of the window's light at " + str(pixel_mm) +
+                         " mm pixels is larger than 1e8 pixels");
     g.nx = std::max(1, static_cast<int>(std::ceil(size.x() / pixel_mm - 1e-9)));
     g.ny = std::max(1, static_cast<int>(std::ceil(size.y() / pixel_mm - 1e-9)));
     g.origin_mm = 0.5 * (lo + hi) - 0.5 * Eigen::Vector2d(g.widthMm(), g.heightMm());
@@ -160,10 +162,9 @@ WaveResult propagateWave(const Surface& s, const WaveOptions& o) {
         }
     }
     // The default wall: where the rays land, and a millimetre for diffraction.
-    out.wall = (o.wall.nx == 0 && o.wall.ny == 0)
-                   ? boxGrid(land_lo - Eigen::Vector2d::Constant(1.0), land_hi + Eigen::Vector2d::Constant(1.0),
-                             o.wall.pixel_mm)
-                   : o.wall;
+    out.wall = (o.wall.nx == 0 && o.wall.ny == 0) ? boxGrid(land_lo - Eigen::Vector2d::Constant(1.0),
+                                                            land_hi + Eigen::Vector2d::Constant(1.0), o.wall.pixel_mm)
+                                                  : o.wall;
     const WallGrid& wall = out.wall;
     // Every landing point and the whole wall grid must fit the transform's window.
     const double wall_x0 = wall.origin_mm.x(), wall_y0 = wall.origin_mm.y();
@@ -215,7 +216,8 @@ WaveResult propagateWave(const Surface& s, const WaveOptions& o) {
         std::lock_guard<std::mutex> lock(plannerMutex());
         for (int k = 0; k < threads; ++k) {
             buffers[k] = std::make_unique<FftwfBuffer>(cells);
-            plans[k] = fftwf_plan_dft_2d(ay.fft, ax.fft, buffers[k]->data, buffers[k]->data, FFTW_FORWARD, FFTW_ESTIMATE);
+            plans[k] =
+                fftwf_plan_dft_2d(ay.fft, ax.fft, buffers[k]->data, buffers[k]->data, FFTW_FORWARD, FFTW_ESTIMATE);
         }
     }
 
@@ -245,8 +247,8 @@ WaveResult propagateWave(const Surface& s, const WaveOptions& o) {
                         drop += 1.0;  // lands beyond the transform's window: would fold back
                         continue;
                     }
-                    const double phase =
-                        std::remainder(k * sf * (t[i] - tc) + k * (dx * dx + dy * dy) / (2.0 * z), 2.0 * std::numbers::pi);
+                    const double phase = std::remainder(k * sf * (t[i] - tc) + k * (dx * dx + dy * dy) / (2.0 * z),
+                                                        2.0 * std::numbers::pi);
                     const double sign = ((i0 + i + j0 + j) & 1) ? -1.0 : 1.0;
                     row[i][0] = static_cast<float>(sign * std::cos(phase));
                     row[i][1] = static_cast<float>(sign * std::sin(phase));

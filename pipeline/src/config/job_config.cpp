@@ -32,9 +32,9 @@ void readLightSource(TableReader& r, const std::string& file, double& source_deg
         throw InputError(file + ": light: " + e.what());
     }
     if (source_deg > kMaxSourceDeg)
-        throw InputError(file + ": light.source_size_mm = " + general(size_mm) + " at source_distance_mm = " +
-                         general(distance_mm) + " is " + general(source_deg) + " degrees across, more than " +
-                         general(kMaxSourceDeg));
+        throw InputError(file + ": light.source_size_mm = " + general(size_mm) +
+                         " at source_distance_mm = " + general(distance_mm) + " is " + general(source_deg) +
+                         " degrees across, more than " + general(kMaxSourceDeg));
 }
 
 }  // namespace
@@ -54,15 +54,15 @@ void validate(const DesignJob& job, const std::string& where) {
     if (job.lens_width_mm < 0.0 || !std::isfinite(job.lens_width_mm)) fail("lens.width_mm must be >= 0");
     if (job.lens_width_mm > 0.0) {
         if (a.patch_mm > job.lens_width_mm)
-            fail("lens.patch_mm = " + std::to_string(a.patch_mm) + " is larger than the lens (lens.width_mm = " +
-                 std::to_string(job.lens_width_mm) + ")");
+            fail("lens.patch_mm = " + std::to_string(a.patch_mm) +
+                 " is larger than the lens (lens.width_mm = " + std::to_string(job.lens_width_mm) + ")");
         if (a.cols && std::abs(a.cols * a.patch_mm - job.lens_width_mm) > 1e-9 * job.lens_width_mm)
-            fail("lens.width_mm = " + std::to_string(job.lens_width_mm) + " is not lens.cols x lens.patch_mm = " +
-                 std::to_string(a.cols * a.patch_mm));
+            fail("lens.width_mm = " + std::to_string(job.lens_width_mm) +
+                 " is not lens.cols x lens.patch_mm = " + std::to_string(a.cols * a.patch_mm));
     }
     if (a.patch_mm > job.decompose.width_mm && job.lens_width_mm == 0.0)
-        fail("lens.patch_mm = " + std::to_string(a.patch_mm) + " is larger than the lens (target.width_mm = " +
-             std::to_string(job.decompose.width_mm) + ")");
+        fail("lens.patch_mm = " + std::to_string(a.patch_mm) +
+             " is larger than the lens (target.width_mm = " + std::to_string(job.decompose.width_mm) + ")");
     if (!(job.source_deg >= 0.0 && job.source_deg <= kMaxSourceDeg))
         fail("light.source_deg must be between 0 and " + general(kMaxSourceDeg) + " degrees, got " +
              general(job.source_deg));
@@ -74,8 +74,10 @@ void validate(const DesignJob& job, const std::string& where) {
     if (m.axis != "x" && m.axis != "y") fail("mill.axis must be \"x\" or \"y\", got \"" + m.axis + "\"");
     if (!(m.margin_mm >= 0.0) || !std::isfinite(m.margin_mm)) fail("mill.margin_mm must be >= 0");
     if (!(m.tolerance_mm >= 0.0) || !std::isfinite(m.tolerance_mm)) fail("mill.tolerance_mm must be >= 0");
-    for (auto [key, v] : {std::pair{"mill.draft_stepover_mm", m.draft_stepover_mm}, {"mill.fine_stepover_mm", m.fine_stepover_mm}})
-        if (v && (!(*v > 0.0) || !std::isfinite(*v))) fail(std::string(key) + " must be > 0, got " + std::to_string(*v));
+    for (auto [key, v] :
+         {std::pair{"mill.draft_stepover_mm", m.draft_stepover_mm}, {"mill.fine_stepover_mm", m.fine_stepover_mm}})
+        if (v && (!(*v > 0.0) || !std::isfinite(*v)))
+            fail(std::string(key) + " must be > 0, got " + std::to_string(*v));
     if (!(m.dry_run_pixel_mm > 0.0) || !std::isfinite(m.dry_run_pixel_mm))
         fail("dry_run.pixel_mm must be > 0, got " + std::to_string(m.dry_run_pixel_mm));
     try {
@@ -97,8 +99,9 @@ DesignJob loadDesignJob(const std::optional<std::filesystem::path>& file, const 
 void readJobFile(const std::filesystem::path& path, DesignJob& job) {
     const std::string file = path.string();
     const toml::table root = parseTomlFile(path);
-    checkTables(root, file, {"job", "target", "decompose", "lens", "light", "assembly", "anneal", "simulate", "mesh",
-                             "mill", "dry_run"});
+    checkTables(
+        root, file,
+        {"job", "target", "decompose", "lens", "light", "assembly", "anneal", "simulate", "mesh", "mill", "dry_run"});
     DecomposeOptions& o = job.decompose;
     if (const toml::table* t = root["job"].as_table()) {
         TableReader r(t, file, "job");
@@ -159,7 +162,8 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         if (kind != "point" && kind != "collimated")
             throw InputError(file + ": light.kind must be \"collimated\" or \"point\", got \"" + kind + "\"");
         a.optics.light.point = kind == "point";
-        double x = a.optics.light.position_mm.x(), y = a.optics.light.position_mm.y(), z = a.optics.light.position_mm.z();
+        double x = a.optics.light.position_mm.x(), y = a.optics.light.position_mm.y(),
+               z = a.optics.light.position_mm.z();
         r.read("x_mm", x);
         r.read("y_mm", y);
         r.read("z_mm", z);
@@ -230,7 +234,8 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         r.read("one_way", m.one_way);
         r.read("tolerance_mm", m.tolerance_mm);
         r.read("margin_mm", m.margin_mm);
-        for (auto [key, target] : {std::pair{"draft_stepover_mm", &m.draft_stepover_mm}, {"fine_stepover_mm", &m.fine_stepover_mm}}) {
+        for (auto [key, target] :
+             {std::pair{"draft_stepover_mm", &m.draft_stepover_mm}, {"fine_stepover_mm", &m.fine_stepover_mm}}) {
             double v = 0.0;
             if (r.read(key, v)) *target = v;
         }

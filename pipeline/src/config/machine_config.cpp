@@ -78,10 +78,14 @@ planner::Tool readTool(const std::filesystem::path& path) {
     r.read("name", tool.name);
     std::string shape = "cone";
     r.read("shape", shape);
-    if (shape == "cone") tool.shape = planner::CutterShape::Cone;
-    else if (shape == "flat") tool.shape = planner::CutterShape::FlatEnd;
-    else if (shape == "ball") tool.shape = planner::CutterShape::BallEnd;
-    else throw InputError(file + ": tool.shape must be \"cone\", \"flat\" or \"ball\", got \"" + shape + "\"");
+    if (shape == "cone")
+        tool.shape = planner::CutterShape::Cone;
+    else if (shape == "flat")
+        tool.shape = planner::CutterShape::FlatEnd;
+    else if (shape == "ball")
+        tool.shape = planner::CutterShape::BallEnd;
+    else
+        throw InputError(file + ": tool.shape must be \"cone\", \"flat\" or \"ball\", got \"" + shape + "\"");
     r.read("tip_diameter_mm", tool.tip_diameter_mm);
     r.read("shank_diameter_mm", tool.shank_diameter_mm);
     double cone_deg = std::numeric_limits<double>::quiet_NaN();

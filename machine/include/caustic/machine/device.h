@@ -20,7 +20,7 @@ namespace caustic::machine {
 
 // A command the device executed, in order.
 struct ExecutedCommand {
-    std::string text;    // its body, without terminator or blanks ("Z100,200,-50", "G1 X1 F60")
+    std::string text;  // its body, without terminator or blanks ("Z100,200,-50", "G1 X1 F60")
     double start_s = 0.0;
     double end_s = 0.0;
 };

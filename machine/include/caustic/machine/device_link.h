@@ -45,10 +45,10 @@ class SimulatedLink : public Transport {
 };
 
 struct ServeOptions {
-    double time_scale = 1.0;         // device seconds per real second (100: a hundred times faster)
+    double time_scale = 1.0;          // device seconds per real second (100: a hundred times faster)
     std::size_t xoff_room_bytes = 0;  // send XOFF when the device's handshake drops (its own margin) ...
     long hangup_after_commands = -1;  // close the terminal after this many executed commands (a pulled cable)
-    double idle_exit_s = 0.0;         // return after this long (real) with nothing received and nothing running; 0: never
+    double idle_exit_s = 0.0;  // return after this long (real) with nothing received and nothing running; 0: never
     std::atomic<bool>* stop = nullptr;  // set to return
     // Called after each command the device executes (the log).
     std::function<void(const ExecutedCommand&)> on_executed;

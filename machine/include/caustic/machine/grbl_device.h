@@ -44,9 +44,9 @@
 namespace caustic::machine {
 
 struct GrblDeviceOptions {
-    std::size_t rx_buffer_bytes = 128;   // serial receive buffer (bytes; grbl's RX_BUFFER_SIZE)
-    std::size_t planner_blocks = 15;     // motion blocks the planner holds (grbl: 16 - 1)
-    std::size_t line_bytes = 80;         // longest line after blanks and comments go (grbl's LINE_BUFFER_SIZE)
+    std::size_t rx_buffer_bytes = 128;       // serial receive buffer (bytes; grbl's RX_BUFFER_SIZE)
+    std::size_t planner_blocks = 15;         // motion blocks the planner holds (grbl: 16 - 1)
+    std::size_t line_bytes = 80;             // longest line after blanks and comments go (grbl's LINE_BUFFER_SIZE)
     std::optional<planner::Box3> limits_mm;  // soft limits in the program's frame; none: unchecked
     std::optional<double> floor_z_mm;        // lowest z a move may reach (the stock's bottom); none: unchecked
     DeviceFaults faults;
@@ -109,7 +109,7 @@ class GrblDevice : public Device {
     MotionClock clock_;
     std::string rx_;
     std::string output_;
-    std::deque<Block> queue_;  // accepted; front() runs when running_
+    std::deque<Block> queue_;       // accepted; front() runs when running_
     std::optional<Block> pending_;  // parsed, waiting for room in the planner (or for it to empty)
     bool running_ = false;
     double run_start_s_ = 0.0;

@@ -113,7 +113,8 @@ class JobJournal {
   public:
     // Opens for appending; writes the header if the file is new or empty. Throws
     // InputError if it cannot, or if an existing journal is of another job.
-    JobJournal(const std::filesystem::path& path, std::uint64_t job_hash, std::size_t programs, const std::string& job_name);
+    JobJournal(const std::filesystem::path& path, std::uint64_t job_hash, std::size_t programs,
+               const std::string& job_name);
     ~JobJournal();
     JobJournal(const JobJournal&) = delete;
     JobJournal& operator=(const JobJournal&) = delete;

@@ -37,13 +37,12 @@ struct RolandDeviceOptions {
     std::size_t stop_free_bytes = 64;     // drop the handshake below this much room (bytes)
     std::size_t resume_free_bytes = 256;  // raise it again at this much room (bytes)
     DeviceFaults faults;
-    bool answers_queries = true;          // false: queries are swallowed unanswered (a flow-control-only mill)
+    bool answers_queries = true;  // false: queries are swallowed unanswered (a flow-control-only mill)
 };
 
 class RolandDevice : public Device {
   public:
-    RolandDevice(const planner::Machine& machine, RolandDeviceOptions options = {},
-                 postproc::ReadOptions read = {});
+    RolandDevice(const planner::Machine& machine, RolandDeviceOptions options = {}, postproc::ReadOptions read = {});
 
     void receive(std::string_view bytes) override;
     std::string takeOutput() override;

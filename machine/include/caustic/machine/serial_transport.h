@@ -14,10 +14,10 @@ namespace caustic::machine {
 
 // What libserialport tells about a port.
 struct PortInfo {
-    std::string name;          // "/dev/ttyUSB0"
-    std::string description;   // "FT232R USB UART - A600XYZ"
-    std::string transport;     // "native", "usb", "bluetooth"
-    int usb_vid = -1;          // USB vendor and product id, -1 when not USB
+    std::string name;         // "/dev/ttyUSB0"
+    std::string description;  // "FT232R USB UART - A600XYZ"
+    std::string transport;    // "native", "usb", "bluetooth"
+    int usb_vid = -1;         // USB vendor and product id, -1 when not USB
     int usb_pid = -1;
     std::string manufacturer;  // USB strings, empty when not USB
     std::string product;

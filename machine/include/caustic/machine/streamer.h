@@ -93,32 +93,32 @@ GrblMode parseGrblMode(const std::string& text, const std::string& flag = "--grb
 std::string toString(GrblMode mode);
 
 struct StreamProgress {
-    std::size_t done = 0;     // commands completed
+    std::size_t done = 0;  // commands completed
     std::size_t total = 0;
-    double elapsed_s = 0.0;   // on the link's clock
-    double eta_s = 0.0;       // the time model's estimate of what is left
+    double elapsed_s = 0.0;  // on the link's clock
+    double eta_s = 0.0;      // the time model's estimate of what is left
     bool paused = false;
 };
 
 struct StreamOptions {
-    double poll_interval_s = 0.25;   // status queries (s, link clock)
-    double reply_timeout_s = 5.0;    // an unanswered query means a stalled device (s)
-    double stall_timeout_s = 10.0;   // no command completes for this long past its estimated time (s)
-    double write_timeout_s = 60.0;   // the handshake holds a byte back this long past the estimate: stalled (s)
-    double spinup_s = 2.0;           // dwell after the spindle starts on resume (s)
-    double plunge_feed_mm_s = 1.0;   // the re-entry's way down (mm/s)
-    std::size_t resume_from = 0;     // first command to send; > 0: a resume (the re-entry goes first)
-    bool flow_control = true;        // the link holds bytes back for the device (RTS/CTS, DTR/DSR, XON/XOFF)
+    double poll_interval_s = 0.25;  // status queries (s, link clock)
+    double reply_timeout_s = 5.0;   // an unanswered query means a stalled device (s)
+    double stall_timeout_s = 10.0;  // no command completes for this long past its estimated time (s)
+    double write_timeout_s = 60.0;  // the handshake holds a byte back this long past the estimate: stalled (s)
+    double spinup_s = 2.0;          // dwell after the spindle starts on resume (s)
+    double plunge_feed_mm_s = 1.0;  // the re-entry's way down (mm/s)
+    std::size_t resume_from = 0;    // first command to send; > 0: a resume (the re-entry goes first)
+    bool flow_control = true;       // the link holds bytes back for the device (RTS/CTS, DTR/DSR, XON/XOFF)
     GrblMode grbl_mode = GrblMode::char_count;  // G-code programs only
-    std::size_t grbl_rx_bytes = 128;  // the grbl device's receive buffer (bytes), for char_count
+    std::size_t grbl_rx_bytes = 128;            // the grbl device's receive buffer (bytes), for char_count
     Journal* journal = nullptr;
     std::atomic<int>* control = nullptr;  // StreamControl, set from another thread or a signal handler
     std::function<void(const StreamProgress&)> progress;
 };
 
 struct StreamResult {
-    std::size_t done = 0;           // program commands completed
-    double elapsed_s = 0.0;         // on the link's clock
+    std::size_t done = 0;    // program commands completed
+    double elapsed_s = 0.0;  // on the link's clock
     std::size_t bytes_sent = 0;
     std::vector<std::string> reentry;  // the re-entry commands sent before resume_from
 };

@@ -41,8 +41,8 @@ class TermiosTransport : public Transport {
     int fd_ = -1;
     std::string name_;
     FlowControl flow_;
-    bool xoff_ = false;      // an XOFF arrived and no XON since
-    std::string pending_;    // bytes read while waiting to write, for the next read()
+    bool xoff_ = false;    // an XOFF arrived and no XON since
+    std::string pending_;  // bytes read while waiting to write, for the next read()
 };
 
 // A pseudo-terminal pair. The master end is the device's side in tests and in

@@ -35,10 +35,10 @@ enum class Parity { none, odd, even, mark, space };
 // RS-232C settings. Roland's engravers default to 9600 8N1 with hardware
 // handshaking (EGX-600 manual); grbl to 115200 8N1 without.
 struct SerialSettings {
-    int baud = 9600;          // bits per second
-    int data_bits = 8;        // 5..8
+    int baud = 9600;    // bits per second
+    int data_bits = 8;  // 5..8
     Parity parity = Parity::none;
-    int stop_bits = 1;        // 1 or 2
+    int stop_bits = 1;  // 1 or 2
     FlowControl flow = FlowControl::rtscts;
 };
 

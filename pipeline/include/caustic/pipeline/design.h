@@ -27,24 +27,24 @@ struct DesignInputs {
 // How close each light comes to the other (docs/optics.md section 7).
 struct DesignMetrics {
     ImageComparison mixture_vs_target{};
-    double mixture_flux_inside_fraction = 0.0;   // of the mixture's unit flux, inside the target
+    double mixture_flux_inside_fraction = 0.0;  // of the mixture's unit flux, inside the target
     ImageComparison caustic_vs_target{};
     ImageComparison caustic_vs_mixture{};
-    double caustic_flux_inside_fraction = 0.0;   // of all the light that left the lens
+    double caustic_flux_inside_fraction = 0.0;  // of all the light that left the lens
     double caustic_flux_reached_wall_fraction = 0.0;
     double total_internal_reflection_fraction = 0.0;
-    std::int64_t photons = 0;                    // traced for the caustic
+    std::int64_t photons = 0;  // traced for the caustic
 };
 
 struct DesignOutcome {
     DesignJob job;
     DesignInputs inputs;
-    Target target;               // the picture on the wall
-    Decomposition decomposition; // the mixture and its EM log (em: per iteration)
-    Assembly assembly;           // the surface, the annealing's energy per sweep
-    TraceOptions trace_options;  // how the caustic was traced (the target's wall grid)
-    TraceResult trace;           // the simulated caustic of the ideal surface
-    Image render;                // the mixture's light on the target's grid
+    Target target;                // the picture on the wall
+    Decomposition decomposition;  // the mixture and its EM log (em: per iteration)
+    Assembly assembly;            // the surface, the annealing's energy per sweep
+    TraceOptions trace_options;   // how the caustic was traced (the target's wall grid)
+    TraceResult trace;            // the simulated caustic of the ideal surface
+    Image render;                 // the mixture's light on the target's grid
     DesignMetrics metrics;
 };
 

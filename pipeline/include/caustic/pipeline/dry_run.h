@@ -24,13 +24,13 @@ struct DryRunOutcome {
     std::vector<postproc::CanonicalMove> moves;  // what the simulated mill executed
     double pixel_mm = 0.0;
     planner::Stock stock;
-    std::string tool;                  // the tool's name
+    std::string tool;  // the tool's name
     postproc::Language language = postproc::Language::Rml1;
-    std::size_t commands = 0;          // of the program
-    double simulated_time_s = 0.0;     // link and machine, as streamed
-    double machine_time_s = 0.0;       // the machine's motion alone
+    std::size_t commands = 0;       // of the program
+    double simulated_time_s = 0.0;  // link and machine, as streamed
+    double machine_time_s = 0.0;    // the machine's motion alone
     double removed_mm3 = 0.0;
-    std::size_t overflow_bytes = 0;    // bytes the device's buffer could not take (0: the flow control held)
+    std::size_t overflow_bytes = 0;  // bytes the device's buffer could not take (0: the flow control held)
     std::size_t peak_buffer_bytes = 0;
 };
 
@@ -44,6 +44,5 @@ DryRunOutcome dryRun(const postproc::ParsedProgram& program, const planner::Mach
 
 // milled.json's figures (without "program", which the caller names).
 nlohmann::json dryRunJson(const DryRunOutcome& outcome);
-
 
 }  // namespace caustic::pipeline

@@ -26,8 +26,8 @@ struct PostOptions {
 };
 
 struct PostedProgram {
-    postproc::Program program;        // with its passes' estimates filled in
-    postproc::ParsedProgram parsed;   // the program as read back
+    postproc::Program program;       // with its passes' estimates filled in
+    postproc::ParsedProgram parsed;  // the program as read back
     postproc::ProgramEstimate estimate;
 };
 

@@ -92,9 +92,9 @@ std::string sourceLabel(double source_deg);
 struct RunOutcome {
     RunJob job;
     DesignOutcome design;
-    MeshReport mesh;                     // of design/surface.<format>
+    MeshReport mesh;                                        // of design/surface.<format>
     double thickness_min_mm = 0.0, thickness_max_mm = 0.0;  // of the designed glass
-    planner::Stock stock;                // the block it is milled from: the job's, or a thicker one
+    planner::Stock stock;                                   // the block it is milled from: the job's, or a thicker one
     bool stock_thickened = false;
     MillOutcome mill;
     DryRunOutcome dry_run;               // of job.rml
@@ -103,11 +103,11 @@ struct RunOutcome {
     ImageComparison milled_vs_ideal{};   // and against the designed surface's caustic
     SourceWalls under_source;            // the designed and as-milled walls under the job's light source
     std::vector<FocusPoint> focus;
-    planner::Box3 tip_table_mm;          // where the tip goes (park and every move's end), table frame
+    planner::Box3 tip_table_mm;  // where the tip goes (park and every move's end), table frame
     std::vector<std::string> warnings;
-    std::vector<StepTime> steps;         // up to the report
-    double seconds = 0.0;                // up to the report
-    std::string html;                    // index.html
+    std::vector<StepTime> steps;  // up to the report
+    double seconds = 0.0;         // up to the report
+    std::string html;             // index.html
 };
 
 // The steps runJob times on its clock.

@@ -19,10 +19,10 @@ namespace caustic::planner {
 // decreases along the list).
 struct Footprint {
     double pixel_mm = 0.02;
-    int radius_px = 0;               // the largest |dx| or |dy|
-    std::vector<int> dx, dy;         // offsets (px)
-    std::vector<std::int64_t> d2;    // dx^2 + dy^2
-    std::vector<double> phi_mm;      // profileHeight at the offset's distance (mm)
+    int radius_px = 0;             // the largest |dx| or |dy|
+    std::vector<int> dx, dy;       // offsets (px)
+    std::vector<std::int64_t> d2;  // dx^2 + dy^2
+    std::vector<double> phi_mm;    // profileHeight at the offset's distance (mm)
 };
 Footprint makeFootprint(const Tool& tool, double pixel_mm);
 

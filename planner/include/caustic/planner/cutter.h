@@ -19,21 +19,24 @@ enum class CutterShape {
 
 // How a pass cuts with this tool (the tool file's [draft] and [fine] tables).
 struct CuttingConditions {
-    double stepover_mm = 0.02;       // spacing of the raster lines (mm), > 0
-    double feed_mm_s = 5.0;          // cutting feed (mm/s)
-    double plunge_feed_mm_s = 1.0;   // feed of moves that go down into material (mm/s)
-    double spindle_rpm = 20000.0;    // spindle speed (rev/min)
-    double max_layer_mm = 2.0;       // deepest step-down of one layer (mm); the draft takes layers
-    double leave_mm = 0.0;           // stock left above the compensated surface (mm): 0.2 for the draft
+    double stepover_mm = 0.02;      // spacing of the raster lines (mm), > 0
+    double feed_mm_s = 5.0;         // cutting feed (mm/s)
+    double plunge_feed_mm_s = 1.0;  // feed of moves that go down into material (mm/s)
+    double spindle_rpm = 20000.0;   // spindle speed (rev/min)
+    double max_layer_mm = 2.0;      // deepest step-down of one layer (mm); the draft takes layers
+    double leave_mm = 0.0;          // stock left above the compensated surface (mm): 0.2 for the draft
 };
 
 struct Tool {
     std::string name = "C2-171-010K";
     CutterShape shape = CutterShape::Cone;
-    double tip_diameter_mm = 0.13;     // Cone: the flat tip; FlatEnd / BallEnd: the cutting diameter (mm)
-    double cone_angle_rad = 30.0 * 3.14159265358979323846 / 180.0;  // Cone: the included angle (rad); UNVERIFIED (the shipped file's 30 deg), a tool file must give it
-    double shank_diameter_mm = 4.36;   // the shank (mm); the cutter is never wider than it
-    double flute_length_mm = 0.0;      // FlatEnd / BallEnd: height of the cutting part above the tip, where the shank begins (mm)
+    double tip_diameter_mm = 0.13;  // Cone: the flat tip; FlatEnd / BallEnd: the cutting diameter (mm)
+    double cone_angle_rad =
+        30.0 * 3.14159265358979323846 /
+        180.0;  // Cone: the included angle (rad); UNVERIFIED (the shipped file's 30 deg), a tool file must give it
+    double shank_diameter_mm = 4.36;  // the shank (mm); the cutter is never wider than it
+    double flute_length_mm =
+        0.0;  // FlatEnd / BallEnd: height of the cutting part above the tip, where the shank begins (mm)
     CuttingConditions draft{0.16, 5.0, 1.0, 20000.0, 2.0, 0.2};
     CuttingConditions fine{0.02, 5.0, 1.0, 20000.0, 2.0, 0.0};
 };

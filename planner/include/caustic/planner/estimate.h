@@ -21,9 +21,10 @@
 namespace caustic::planner {
 
 struct EstimateOptions {
-    double acceleration_scale = 1.0;  // factor on the machine's acceleration (and so on its cornering speeds); calibrated
-    double bytes_per_move = 0.0;      // bytes a move takes on the link; 0: the length of its RML-1 Z command
-    std::size_t window_moves = 64;    // moves per window for the peak link rate and the link-limited time
+    double acceleration_scale =
+        1.0;                        // factor on the machine's acceleration (and so on its cornering speeds); calibrated
+    double bytes_per_move = 0.0;    // bytes a move takes on the link; 0: the length of its RML-1 Z command
+    std::size_t window_moves = 64;  // moves per window for the peak link rate and the link-limited time
 };
 
 struct PassEstimate {
@@ -37,7 +38,8 @@ struct PassEstimate {
     double bytes = 0.0;              // program bytes of its moves
     double link_bytes_s = 0.0;       // average link rate the pass needs at its feed: bytes / time (B/s)
     double peak_link_bytes_s = 0.0;  // the highest rate over any window of window_moves moves (B/s)
-    double link_limited_time_s = 0.0;  // time with the link's capacity: per window, the longer of motion and transfer (s)
+    double link_limited_time_s =
+        0.0;  // time with the link's capacity: per window, the longer of motion and transfer (s)
 };
 
 struct TimeEstimate {
@@ -65,7 +67,7 @@ struct Calibration {
     double acceleration_scale = 1.0;
     double acceleration_mm_s2 = 0.0;  // the machine's acceleration times the scale: write it into the machine file
     double estimated_s = 0.0;         // the estimate at the fitted scale
-    bool exact = false;               // false: the measured time is outside what any scale in [1e-3, 1e3] gives; the nearest end
+    bool exact = false;  // false: the measured time is outside what any scale in [1e-3, 1e3] gives; the nearest end
 };
 Calibration calibrateEstimate(const Toolpath& path, const Machine& machine, double measured_s,
                               const EstimateOptions& options = {});

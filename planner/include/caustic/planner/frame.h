@@ -21,11 +21,11 @@ namespace caustic::planner {
 // stock's lower-left corner on its top face, stock.h).
 struct PartPlacement {
     Eigen::Vector2d optics_origin_mm = Eigen::Vector2d::Zero();  // the surface's lower-left corner, optics frame
-    double width_mm = 0.0;       // the surface's footprint along x (mm)
-    double height_mm = 0.0;      // the surface's footprint along y (mm)
+    double width_mm = 0.0;                                       // the surface's footprint along x (mm)
+    double height_mm = 0.0;                                      // the surface's footprint along y (mm)
     double machine_x0_mm = 0.0;  // where the footprint's lower-left corner lands, machine frame (mm)
     double machine_y0_mm = 0.0;
-    double floor_z_mm = -10.0;   // machine z of the flat face: the stock's floor, -thickness (mm)
+    double floor_z_mm = -10.0;  // machine z of the flat face: the stock's floor, -thickness (mm)
 };
 
 // The part centred in the stock, flat face on the stock's floor. With
@@ -41,8 +41,8 @@ Point3 opticsFromMachine(const PartPlacement& placement, const Point3& machine);
 // than the machine's envelope or than the stock, or outside the stock; a
 // surface thicker than the stock ("deeper than the stock": the flat face would
 // be below the stock's floor). `what` names the surface.
-void checkPlacement(const Surface& surface, const PartPlacement& placement, const Stock& stock,
-                    const Machine& machine, const std::string& what);
+void checkPlacement(const Surface& surface, const PartPlacement& placement, const Stock& stock, const Machine& machine,
+                    const std::string& what);
 
 // The milled face in the machine frame, at the surface's pitch: z = floor + T,
 // rows mirrored (optics row j is machine row ny - 1 - j). `margin_px` more

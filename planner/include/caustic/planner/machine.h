@@ -31,8 +31,8 @@ struct Machine {
     double envelope_x_mm = 610.0;
     double envelope_y_mm = 407.0;
     double envelope_z_mm = 42.0;
-    double resolution_mm = 0.01;      // software resolution: one RML step (mm)
-    double repeatability_mm = 0.05;   // repeat accuracy (mm), for reports only
+    double resolution_mm = 0.01;     // software resolution: one RML step (mm)
+    double repeatability_mm = 0.05;  // repeat accuracy (mm), for reports only
     // The drive's own step (mm): where the machine can actually stand. A
     // commanded point is rounded to it; between two points the machine moves
     // straight at this step. 0: not known, taken as the program's unit.
@@ -49,15 +49,15 @@ struct Machine {
     // Motion model for the time estimate (trapezoidal velocity, estimate.h).
     // UNVERIFIED for the EGX-600: no public figure; calibrate from a measured
     // run (calibrateEstimate) and write the result into the machine file.
-    double acceleration_mm_s2 = 500.0;   // path acceleration (mm/s^2), unverified
-    double junction_deviation_mm = 0.01; // cornering: grbl-style junction deviation (mm), unverified
+    double acceleration_mm_s2 = 500.0;    // path acceleration (mm/s^2), unverified
+    double junction_deviation_mm = 0.01;  // cornering: grbl-style junction deviation (mm), unverified
 
     // The serial link.
-    int baud_rate = 9600;       // RS-232C bits per second
-    int frame_bits = 10;        // bits on the wire per byte: 8N1 = start + 8 + stop
-    int rml_steps_per_mm = 100; // RML-1 coordinate units per mm (0.01 mm steps on the EGX)
-    int rml_min = -32768;       // smallest RML-1 integer parameter (RML-1 guideline)
-    int rml_max = 32767;        // largest RML-1 integer parameter
+    int baud_rate = 9600;        // RS-232C bits per second
+    int frame_bits = 10;         // bits on the wire per byte: 8N1 = start + 8 + stop
+    int rml_steps_per_mm = 100;  // RML-1 coordinate units per mm (0.01 mm steps on the EGX)
+    int rml_min = -32768;        // smallest RML-1 integer parameter (RML-1 guideline)
+    int rml_max = 32767;         // largest RML-1 integer parameter
     // The mill's receive buffer (bytes). UNVERIFIED for the EGX-600. A mill that
     // answers ESC.B tells its own; for one that answers no status queries this
     // bounds what may have been sent and not run, so `send --resume` backs off
@@ -88,7 +88,6 @@ double programStepMm(const Machine& machine, Language language);
 
 // Bytes per second the serial link carries: baud_rate / frame_bits (960 at 9600 8N1).
 double linkBytesPerSecond(const Machine& machine);
-
 
 // Throws InputError naming `what` for a machine that cannot be: an envelope,
 // resolution, speed, acceleration or baud rate <= 0, a junction deviation or mechanical step < 0,

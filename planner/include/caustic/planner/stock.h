@@ -16,12 +16,12 @@ namespace caustic::planner {
 struct Stock {
     std::string name = "PMMA 100 x 100 x 10";
     std::string material = "PMMA";
-    double size_x_mm = 100.0;     // extent along the machine's X (mm)
-    double size_y_mm = 100.0;     // extent along the machine's Y (mm)
-    double thickness_mm = 10.0;   // from the table to the top face (mm)
-    double table_x_mm = 100.0;    // the stock's lower-left corner on the table, machine X (mm)
-    double table_y_mm = 100.0;    // the stock's lower-left corner on the table, machine Y (mm)
-    double table_z_mm = 0.0;      // the stock's bottom above the lowest tip position, e.g. a spoil board (mm)
+    double size_x_mm = 100.0;    // extent along the machine's X (mm)
+    double size_y_mm = 100.0;    // extent along the machine's Y (mm)
+    double thickness_mm = 10.0;  // from the table to the top face (mm)
+    double table_x_mm = 100.0;   // the stock's lower-left corner on the table, machine X (mm)
+    double table_y_mm = 100.0;   // the stock's lower-left corner on the table, machine Y (mm)
+    double table_z_mm = 0.0;     // the stock's bottom above the lowest tip position, e.g. a spoil board (mm)
 };
 
 // Throws InputError naming `what` for sizes or thickness <= 0, a negative

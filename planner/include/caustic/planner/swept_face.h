@@ -59,12 +59,12 @@ struct SweptFaceOptions {
 };
 
 struct SweptFaceStats {
-    long tiles = 0;                      // tiles computed (each handed to the sink once)
-    int tile_px = 0;                     // their side (nodes); edge tiles are smaller
-    std::size_t segments = 0;            // moves that reach below top_z (the others cannot cut)
-    std::size_t max_tile_candidates = 0; // the most moves any one tile considered
-    double evaluations = 0.0;            // node-move pairs evaluated in closed form
-    std::size_t tile_bytes = 0;          // working memory of one tile (its values), per thread
+    long tiles = 0;                       // tiles computed (each handed to the sink once)
+    int tile_px = 0;                      // their side (nodes); edge tiles are smaller
+    std::size_t segments = 0;             // moves that reach below top_z (the others cannot cut)
+    std::size_t max_tile_candidates = 0;  // the most moves any one tile considered
+    double evaluations = 0.0;             // node-move pairs evaluated in closed form
+    std::size_t tile_bytes = 0;           // working memory of one tile (its values), per thread
 };
 
 // Receives one finished tile: nodes [i0, i0 + w) x [j0, j0 + h), z row-major

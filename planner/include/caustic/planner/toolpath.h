@@ -50,9 +50,9 @@ struct ToolpathPass {
 };
 
 struct Toolpath {
-    std::string machine;        // the machine file's name, e.g. "Roland EGX-600"
-    std::string tool;           // the tool file's name, e.g. "C2-171-010K": the one that cuts every pass without its own
-    Point3 park_mm;             // where the job leaves the tool when it ends (raised)
+    std::string machine;  // the machine file's name, e.g. "Roland EGX-600"
+    std::string tool;     // the tool file's name, e.g. "C2-171-010K": the one that cuts every pass without its own
+    Point3 park_mm;       // where the job leaves the tool when it ends (raised)
     std::vector<ToolpathPass> passes;
 };
 

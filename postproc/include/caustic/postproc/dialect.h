@@ -39,10 +39,10 @@ struct ModalPosition {
 // What the streamers know when they resume before command k: the modal state
 // the program left (postproc's reader, replayed to k) and how to come back.
 struct ReentryState {
-    MachineState state;      // before command k
-    bool moved = false;      // a move ran before k (else the tip's XY is unknown)
-    double safe_z_mm = 0.0;  // the height to travel at: the machine's safe z, or the highest point so far
-    double spinup_s = 2.0;   // dwell after the spindle starts (s)
+    MachineState state;             // before command k
+    bool moved = false;             // a move ran before k (else the tip's XY is unknown)
+    double safe_z_mm = 0.0;         // the height to travel at: the machine's safe z, or the highest point so far
+    double spinup_s = 2.0;          // dwell after the spindle starts (s)
     double plunge_feed_mm_s = 1.0;  // the way down to command k's start (mm/s)
 };
 
@@ -53,7 +53,7 @@ class Dialect {
     virtual std::string_view name() const = 0;  // "RML-1", "G-code"
 
     // ---- Machine units.
-    double stepMm() const { return step_mm_; }                 // one coordinate step (mm)
+    double stepMm() const { return step_mm_; }  // one coordinate step (mm)
     // The integer range of a coordinate in steps, if the language has one.
     virtual std::optional<std::pair<std::int64_t, std::int64_t>> stepRange() const = 0;
     // A speed as written: never faster than `mm_s` (rounded down to the language's unit).

@@ -37,9 +37,9 @@ struct JobProgram {
 struct Job {
     Language language = Language::Rml1;
     std::string machine;
-    planner::Point3 touch_off_mm;     // work frame: from the stock's lower-left corner, z = 0 its top face
-    std::vector<JobProgram> programs; // in order; at least two
-    double estimated_s = 0.0;         // the programs' sum (the tool changes are the operator's, not timed)
+    planner::Point3 touch_off_mm;      // work frame: from the stock's lower-left corner, z = 0 its top face
+    std::vector<JobProgram> programs;  // in order; at least two
+    double estimated_s = 0.0;          // the programs' sum (the tool changes are the operator's, not timed)
 };
 
 // job.rml -> job.job.json; job.rml -> job.2.rml for k = 1 (0-based).
@@ -55,9 +55,9 @@ std::optional<std::filesystem::path> jobOfProgram(const std::filesystem::path& p
 // program (the whole job, in order), or nothing for a program of its own. A later
 // program of a job alone is refused (InputError): it would skip the tool change.
 struct JobFiles {
-    std::filesystem::path path;                  // the job sidecar
+    std::filesystem::path path;  // the job sidecar
     Job job;
-    std::vector<std::filesystem::path> programs; // beside it, in order
+    std::vector<std::filesystem::path> programs;  // beside it, in order
 };
 std::optional<JobFiles> jobOf(const std::filesystem::path& path);
 

@@ -38,7 +38,7 @@ struct Command {
     std::uint32_t length = 0;  // bytes
     std::uint32_t line = 1;    // 1-based line of its first non-blank byte
     CommandKind kind = CommandKind::Setup;
-    std::int32_t pass = -1;    // index into Program::passes; -1: the prologue or epilogue
+    std::int32_t pass = -1;  // index into Program::passes; -1: the prologue or epilogue
     // Sending it again, once the machine has executed it, changes nothing: an
     // absolute move (re-run along the same path when the tool is at its start or
     // end), a modal setting, a dwell. Relative moves and resets are not.
@@ -47,15 +47,15 @@ struct Command {
 
 // The commands of one toolpath pass: [first_command, end_command).
 struct ProgramPass {
-    std::string name;                // "draft", "fine"
+    std::string name;  // "draft", "fine"
     std::size_t first_command = 0;
     std::size_t end_command = 0;
-    double feed_mm_s = 0.0;          // cutting feed as written (after the machine's limits, rounded down)
-    double plunge_feed_mm_s = 0.0;   // plunge feed as written
-    double rapid_mm_s = 0.0;         // rapid speed as written (RML-1 V; G-code G0 runs at the machine's own)
-    double spindle_rpm = 0.0;        // spindle speed as written (after the speed code)
-    double safe_z_mm = 0.0;          // the pass's safe height, rounded up to the machine's grid
-    double estimated_s = 0.0;        // estimated run time; 0 when not estimated
+    double feed_mm_s = 0.0;         // cutting feed as written (after the machine's limits, rounded down)
+    double plunge_feed_mm_s = 0.0;  // plunge feed as written
+    double rapid_mm_s = 0.0;        // rapid speed as written (RML-1 V; G-code G0 runs at the machine's own)
+    double spindle_rpm = 0.0;       // spindle speed as written (after the speed code)
+    double safe_z_mm = 0.0;         // the pass's safe height, rounded up to the machine's grid
+    double estimated_s = 0.0;       // estimated run time; 0 when not estimated
 };
 
 // How far quantisation to machine units moved the tip (mm). Heights only ever
@@ -65,8 +65,8 @@ struct QuantisationReport {
     double max_xy_error_mm = 0.0;  // largest |rounded - planned| in XY (Euclidean)
     double max_z_raise_mm = 0.0;   // largest rounded z - planned z (>= 0)
     double mean_z_raise_mm = 0.0;
-    std::size_t points = 0;        // points quantised
-    std::size_t merged_points = 0; // points dropped by the one-sided merge
+    std::size_t points = 0;         // points quantised
+    std::size_t merged_points = 0;  // points dropped by the one-sided merge
 };
 
 struct Program {
@@ -76,7 +76,7 @@ struct Program {
     std::string machine;            // the machine's name, e.g. "Roland EGX-600"
     std::string tool;               // the tool's name, e.g. "C2-171-010K"
     std::vector<ProgramPass> passes;
-    double estimated_s = 0.0;       // whole job; 0 when not estimated
+    double estimated_s = 0.0;  // whole job; 0 when not estimated
     QuantisationReport quantisation;
 
     std::string_view bytes(const Command& c) const {

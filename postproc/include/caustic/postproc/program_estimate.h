@@ -24,9 +24,9 @@ struct ProgramPassEstimate {
     std::string name;
     std::size_t commands = 0;
     std::size_t moves = 0;
-    double time_s = 0.0;               // motion time (s)
+    double time_s = 0.0;  // motion time (s)
     double distance_mm = 0.0;
-    double cut_mm = 0.0;               // feed moves (Cut and Plunge)
+    double cut_mm = 0.0;  // feed moves (Cut and Plunge)
     double rapid_mm = 0.0;
     double bytes = 0.0;                // its commands' bytes
     double link_bytes_s = 0.0;         // bytes / time: what the link must carry on average (B/s)

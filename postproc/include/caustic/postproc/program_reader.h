@@ -44,20 +44,20 @@ struct ReadOptions {
     // The machine: RML-1 steps of 1 / rml_steps_per_mm inside [rml_min, rml_max],
     // !RC codes rml_rc_min..rml_rc_max over its spindle range (planner/machine.h).
     planner::Machine machine;
-    planner::Point3 start_mm;                   // where the tip is before the first move (mm)
-    double gcode_max_abs_value = 1e6;           // largest |number| accepted in a G-code word
-    std::size_t max_command_bytes = 4096;       // longer commands are reported (and skipped)
-    std::size_t max_errors = 100;               // parseProgram stops collecting after this many
+    planner::Point3 start_mm;              // where the tip is before the first move (mm)
+    double gcode_max_abs_value = 1e6;      // largest |number| accepted in a G-code word
+    std::size_t max_command_bytes = 4096;  // longer commands are reported (and skipped)
+    std::size_t max_errors = 100;          // parseProgram stops collecting after this many
 };
 
 // One executed command: where it is and what it did.
 struct ReadCommand {
-    Command command;            // boundaries, kind, repeatable (pass -1)
-    SourceLocation at;          // its first non-blank byte
-    std::size_t first_move = 0; // its moves: [first_move, first_move + move_count) of the moves vector
+    Command command;             // boundaries, kind, repeatable (pass -1)
+    SourceLocation at;           // its first non-blank byte
+    std::size_t first_move = 0;  // its moves: [first_move, first_move + move_count) of the moves vector
     std::size_t move_count = 0;
-    double dwell_s = 0.0;       // a Dwell's duration (s)
-    bool ok = true;             // false: it was reported in `error` and changed nothing
+    double dwell_s = 0.0;  // a Dwell's duration (s)
+    bool ok = true;        // false: it was reported in `error` and changed nothing
     ParseError error;
 };
 
@@ -93,7 +93,7 @@ struct ParsedProgram {
     Program program;                   // commands with their kinds; no passes unless a sidecar adds them
     std::vector<CanonicalMove> moves;  // in order; CanonicalMove::command indexes program.commands
     std::vector<std::pair<std::uint64_t, double>> dwells;  // (command, seconds) of each Dwell
-    std::vector<ParseError> errors;    // empty for a good program (at most ReadOptions::max_errors)
+    std::vector<ParseError> errors;                        // empty for a good program (at most ReadOptions::max_errors)
     MachineState final_state;
 };
 

@@ -40,7 +40,7 @@ struct HtmlTable {
 using HtmlBlock = std::variant<HtmlParagraph, HtmlFigures, HtmlTable>;
 
 struct HtmlSection {
-    std::string id;     // anchor (letters, digits, '-')
+    std::string id;  // anchor (letters, digits, '-')
     std::string title;
     std::vector<HtmlBlock> blocks;
 };

@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <string>
 
-#include "caustic/core/util/image.h"
 #include "caustic/core/lens/surface.h"
+#include "caustic/core/util/image.h"
 
 namespace caustic::report {
 

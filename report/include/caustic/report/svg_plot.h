@@ -19,10 +19,10 @@ double niceNumber(double x, bool round);
 // <= lo, the last the smallest >= hi. A degenerate range (lo == hi) is widened
 // by one unit of its magnitude (or to [lo - 1, lo + 1] at zero).
 struct AxisTicks {
-    double lo = 0.0;    // the axis's ends: the first and last tick
+    double lo = 0.0;  // the axis's ends: the first and last tick
     double hi = 1.0;
     double step = 0.1;
-    int decimals = 1;   // digits after the point that tell the ticks apart
+    int decimals = 1;  // digits after the point that tell the ticks apart
     std::vector<double> values;
 };
 AxisTicks niceTicks(double lo, double hi, int max_ticks = 6);
@@ -41,10 +41,10 @@ struct TickLabels {
 TickLabels tickLabels(const AxisTicks& ticks);
 
 struct PlotSeries {
-    std::string name;            // in the legend
-    std::vector<double> x, y;    // the same length; non-finite points break the line
+    std::string name;          // in the legend
+    std::vector<double> x, y;  // the same length; non-finite points break the line
     std::string colour = "#1f77b4";
-    bool markers = false;        // a dot at every point as well
+    bool markers = false;  // a dot at every point as well
 };
 
 struct LinePlot {

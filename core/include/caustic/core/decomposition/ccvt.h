@@ -16,13 +16,13 @@ struct CcvtOptions {
 };
 
 struct Ccvt {
-    std::vector<Eigen::Vector2d> sites;    // centroid of each site's points
-    std::vector<int> owner;                // site of each point
-    std::vector<int> capacity;             // points per site: floor(n/m) or ceil(n/m), fixed
-    std::vector<double> energy;            // sum of squared distances to the owner, after each sweep (mm^2)
-    std::vector<std::int64_t> swaps;       // swaps made in each sweep
+    std::vector<Eigen::Vector2d> sites;  // centroid of each site's points
+    std::vector<int> owner;              // site of each point
+    std::vector<int> capacity;           // points per site: floor(n/m) or ceil(n/m), fixed
+    std::vector<double> energy;          // sum of squared distances to the owner, after each sweep (mm^2)
+    std::vector<std::int64_t> swaps;     // swaps made in each sweep
     int iterations = 0;
-    bool converged = false;                // a full sweep found no swap to make
+    bool converged = false;  // a full sweep found no swap to make
 };
 
 // `progress(fraction)` is called after each sweep, may be empty.

@@ -8,13 +8,13 @@
 namespace caustic {
 
 struct Gaussian {
-    double weight = 0.0;                                   // share of the total light
-    Eigen::Vector2d mean_mm = Eigen::Vector2d::Zero();     // optics frame, on the wall
-    Eigen::Matrix2d cov_mm2 = Eigen::Matrix2d::Identity(); // symmetric positive definite
+    double weight = 0.0;                                    // share of the total light
+    Eigen::Vector2d mean_mm = Eigen::Vector2d::Zero();      // optics frame, on the wall
+    Eigen::Matrix2d cov_mm2 = Eigen::Matrix2d::Identity();  // symmetric positive definite
 };
 
 struct GaussianMixture {
-    double width_mm = 0.0;   // the target rectangle [0, W] x [0, H] on the wall
+    double width_mm = 0.0;  // the target rectangle [0, W] x [0, H] on the wall
     double height_mm = 0.0;
     std::vector<Gaussian> gaussians;
     bool mirrored_for_mirror = false;  // made from the picture mirrored in x, for a mirror (target.h wallFromViewer)

@@ -20,10 +20,10 @@ struct KernelGrid {
     int nx = 1, ny = 1;
     std::size_t max_per_cell = 0;
     std::vector<int> start;
-    std::vector<int> kernel;                       // which kernel an entry is
-    std::vector<float> mx, my;                     // its mean
-    std::vector<float> ia, ib2, ic;                // inverse covariance [[ia, ib2/2], [ib2/2, ic]]
-    std::vector<float> norm;                       // weight / (2 pi sqrt(det))
+    std::vector<int> kernel;         // which kernel an entry is
+    std::vector<float> mx, my;       // its mean
+    std::vector<float> ia, ib2, ic;  // inverse covariance [[ia, ib2/2], [ib2/2, ic]]
+    std::vector<float> norm;         // weight / (2 pi sqrt(det))
 
     // The cell holding (x, y), which must lie in [lo, hi] of the build.
     std::size_t cellOf(float x, float y) const {

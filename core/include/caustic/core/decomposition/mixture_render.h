@@ -3,8 +3,8 @@
 // kernels drawn as ellipses over the target (the paper's Figure 2).
 
 #include "caustic/core/decomposition/gaussian_mixture.h"
-#include "caustic/core/util/image.h"
 #include "caustic/core/lens/target.h"
+#include "caustic/core/util/image.h"
 
 namespace caustic {
 
@@ -18,7 +18,6 @@ Image renderMixture(const GaussianMixture& mixture, const Target& grid, double c
 
 // The display-encoded target in grey, scaled up by `scale`, with every kernel's
 // `sigmas`-standard-deviation ellipse drawn in colour and its mean as a dot.
-RgbImage drawKernelEllipses(const GaussianMixture& mixture, const Target& target, int scale = 2,
-                            double sigmas = 1.0);
+RgbImage drawKernelEllipses(const GaussianMixture& mixture, const Target& target, int scale = 2, double sigmas = 1.0);
 
 }  // namespace caustic

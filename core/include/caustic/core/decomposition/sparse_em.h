@@ -13,10 +13,11 @@
 namespace caustic {
 
 struct EmOptions {
-    double cutoff = 4.0;                // Mahalanobis radius past which a kernel ignores a sample
-    double eigenvalue_floor_mm2 = 1e-4; // no covariance eigenvalue below this (mm^2); keeps kernels from collapsing
-    bool isotropic = false;             // fit sigma^2 I (the paper's Figure 4) instead of a full covariance
-    double cell_factor = 0.25;          // grid cell side, as a fraction of the median kernel's cut-off half-width (bench/RESULTS.md)
+    double cutoff = 4.0;                 // Mahalanobis radius past which a kernel ignores a sample
+    double eigenvalue_floor_mm2 = 1e-4;  // no covariance eigenvalue below this (mm^2); keeps kernels from collapsing
+    bool isotropic = false;              // fit sigma^2 I (the paper's Figure 4) instead of a full covariance
+    double cell_factor =
+        0.25;  // grid cell side, as a fraction of the median kernel's cut-off half-width (bench/RESULTS.md)
 };
 
 struct EmIterationStats {

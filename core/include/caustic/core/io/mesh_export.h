@@ -56,8 +56,8 @@ struct TriangleMesh {
 };
 
 struct MeshReport {
-    int grid_nx = 0, grid_ny = 0;          // cells of the milled face's grid
-    double step_x_mm = 0, step_y_mm = 0;   // their size
+    int grid_nx = 0, grid_ny = 0;         // cells of the milled face's grid
+    double step_x_mm = 0, step_y_mm = 0;  // their size
     std::int64_t vertices = 0, triangles = 0;
     std::int64_t milled_triangles = 0, wall_triangles = 0, flat_triangles = 0;
     // Measured over every sample of the surface: |z_mesh(x, y) - (-T)| at the
@@ -65,9 +65,9 @@ struct MeshReport {
     double max_deviation_mm = 0;
     Eigen::Vector2d max_deviation_at_mm = Eigen::Vector2d::Zero();  // where the largest gap is
     double rms_deviation_mm = 0;
-    double volume_mm3 = 0;                 // of the mesh (divergence theorem)
+    double volume_mm3 = 0;  // of the mesh (divergence theorem)
     Eigen::Vector3d min_mm = Eigen::Vector3d::Zero(), max_mm = Eigen::Vector3d::Zero();  // bounding box
-    double seconds = 0;                    // meshing and measuring (not writing)
+    double seconds = 0;  // meshing and measuring (not writing)
 };
 
 struct SurfaceMesh {

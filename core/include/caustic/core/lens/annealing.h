@@ -12,17 +12,17 @@
 namespace caustic {
 
 struct AnnealOptions {
-    int sweeps = 200;                     // sweeps of m proposals each
+    int sweeps = 200;  // sweeps of m proposals each
     // The first temperature, in units of the start's mean energy per edge: a
     // swap that adds one mean edge's worth is kept with probability 1/e. The
     // start is already a good (linear-assignment) order; a temperature set by
     // the mean uphill swap would scramble it.
     double initial_temperature = 1.0;
-    double final_temperature_ratio = 1e-4;// last temperature / first (geometric cooling between)
-    int swap_radius_cells = 3;            // a swap pairs cells at most this many cells apart along each axis
-    double compatibility_weight = 1.0;    // weight of C, the slope mismatch along shared edges
-    double smoothness_weight = 1.0;       // weight of S, the slope change across shared edges
-    std::uint64_t seed = 1;               // the same seed gives the same arrangement
+    double final_temperature_ratio = 1e-4;  // last temperature / first (geometric cooling between)
+    int swap_radius_cells = 3;              // a swap pairs cells at most this many cells apart along each axis
+    double compatibility_weight = 1.0;      // weight of C, the slope mismatch along shared edges
+    double smoothness_weight = 1.0;         // weight of S, the slope change across shared edges
+    std::uint64_t seed = 1;                 // the same seed gives the same arrangement
 };
 
 // The energy E = (wC C + wS S) / m^2 of equation (6), for cell gradients
@@ -34,8 +34,8 @@ double arrangementEnergy(const PatchGrid& grid, const std::vector<Eigen::Vector2
 
 struct AnnealResult {
     std::vector<int> kernel_of_cell;
-    std::vector<double> energy;      // E before the first sweep, then after each sweep (sweeps + 1 entries)
-    std::vector<double> temperature; // the temperature of each sweep
+    std::vector<double> energy;       // E before the first sweep, then after each sweep (sweeps + 1 entries)
+    std::vector<double> temperature;  // the temperature of each sweep
     std::int64_t proposals = 0;
     std::int64_t accepted = 0;
     double seconds = 0.0;

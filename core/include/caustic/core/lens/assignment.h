@@ -23,11 +23,10 @@ struct AssignmentOptions {
 // kernel_of_cell for cells on a rows x cols grid (cell c = row * cols + col,
 // centres given) and kernel means, both in mm. Requires as many kernels as cells.
 std::vector<int> assignKernels(const std::vector<Eigen::Vector2d>& cell_centres, int rows, int cols,
-                               const std::vector<Eigen::Vector2d>& kernel_means,
-                               const AssignmentOptions& options = {});
+                               const std::vector<Eigen::Vector2d>& kernel_means, const AssignmentOptions& options = {});
 
 // Sum over cells of |centre - mean of its kernel|^2 (mm^2).
-double assignmentCost(const std::vector<Eigen::Vector2d>& cell_centres, const std::vector<Eigen::Vector2d>& kernel_means,
-                      const std::vector<int>& kernel_of_cell);
+double assignmentCost(const std::vector<Eigen::Vector2d>& cell_centres,
+                      const std::vector<Eigen::Vector2d>& kernel_means, const std::vector<int>& kernel_of_cell);
 
 }  // namespace caustic

@@ -7,14 +7,14 @@
 
 #include "caustic/core/decomposition/gaussian_mixture.h"
 #include "caustic/core/lens/gradient_integration.h"
-#include "caustic/core/simulation/photon_tracer.h"
 #include "caustic/core/lens/surface.h"
+#include "caustic/core/simulation/photon_tracer.h"
 
 namespace caustic {
 
 struct PatchLight {
-    bool point = false;                                      // false: collimated, from +z travelling -z
-    Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();   // a point light, optics frame, z > 0
+    bool point = false;                                     // false: collimated, from +z travelling -z
+    Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // a point light, optics frame, z > 0
 };
 
 // How the patch's square of facets is spread over the kernel.
@@ -53,10 +53,10 @@ struct MicropatchOptions {
 };
 
 struct Micropatch {
-    Surface surface;              // the patch alone: N x N samples, one per facet
-    double residual_rms = 0.0;    // slope mismatch left by the integration (dimensionless)
-    double height_range_mm = 0.0; // max T - min T
-    Gaussian designed;            // the kernel the final surface was designed for (after corrections)
+    Surface surface;               // the patch alone: N x N samples, one per facet
+    double residual_rms = 0.0;     // slope mismatch left by the integration (dimensionless)
+    double height_range_mm = 0.0;  // max T - min T
+    Gaussian designed;             // the kernel the final surface was designed for (after corrections)
 };
 
 // Designs the patch centred at `centre_mm` (on the lens) that throws `kernel`

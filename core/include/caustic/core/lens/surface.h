@@ -11,9 +11,9 @@
 namespace caustic {
 
 struct Surface {
-    int nx = 0;                  // samples along x
-    int ny = 0;                  // samples along y
-    double pixel_mm = 0.02;      // sample pitch; sample (i, j) sits at origin + (i + 1/2, j + 1/2) * pixel
+    int nx = 0;              // samples along x
+    int ny = 0;              // samples along y
+    double pixel_mm = 0.02;  // sample pitch; sample (i, j) sits at origin + (i + 1/2, j + 1/2) * pixel
     Eigen::Vector2d origin_mm = Eigen::Vector2d::Zero();  // lower-left corner of the sampled rectangle
     std::vector<float> thickness_mm;  // row-major, row 0 at the bottom (smallest y), as a PFM stores it
     double base_thickness_mm = 0.0;   // the thinnest glass the design keeps (mm)

@@ -25,9 +25,9 @@
 #include <limits>
 #include <string>
 
+#include "caustic/core/lens/surface.h"
 #include "caustic/core/util/image.h"
 #include "caustic/core/util/progress.h"
-#include "caustic/core/lens/surface.h"
 
 namespace caustic {
 
@@ -75,9 +75,11 @@ struct TraceOptions {
     std::int64_t photons = 10'000'000;  // about this many: a grid of strata, one jittered photon each
     std::uint64_t seed = 1;             // the same seed gives the same image, bit for bit, on any thread count
     bool point_light = false;           // false: collimated light from +z travelling -z
-    Eigen::Vector3d light_mm = Eigen::Vector3d(0.0, 0.0, 250.0);  // the point light; must be above the flat face (z > 0)
-    double distance_mm = std::numeric_limits<double>::quiet_NaN();  // flat face to wall; <= 0 or NaN: surface.distance_mm
-    bool fresnel = false;               // unpolarised Fresnel transmittance at both faces (lenses only)
+    Eigen::Vector3d light_mm =
+        Eigen::Vector3d(0.0, 0.0, 250.0);  // the point light; must be above the flat face (z > 0)
+    double distance_mm =
+        std::numeric_limits<double>::quiet_NaN();  // flat face to wall; <= 0 or NaN: surface.distance_mm
+    bool fresnel = false;                          // unpolarised Fresnel transmittance at both faces (lenses only)
     // Point light only: aim the photons over the footprint grown by this much
     // on every side, for a piece of a larger lens (a lone micropatch): light then
     // reaches the milled face through the flat face beyond the piece's own
@@ -86,7 +88,7 @@ struct TraceOptions {
     // to the neighbours). Collimated photons aimed outside the footprint could
     // never reach it, so collimated tracing ignores the margin.
     double emission_margin_mm = 0.0;
-    WallGrid wall;                      // nx = ny = 0: footprintWallGrid(surface, wall.pixel_mm)
+    WallGrid wall;  // nx = ny = 0: footprintWallGrid(surface, wall.pixel_mm)
     SurfaceNormals normals = SurfaceNormals::smooth;
     // The light source's angular diameter as seen from the lens, in degrees
     // (the sun: 0.53; a lamp or a projector: sourceAngularDiameterDeg). 0: a
@@ -113,16 +115,16 @@ SurfaceNormals parseSurfaceNormals(const std::string& name);
 // + lost + fresnel_reflected (the last is 0 without Fresnel).
 struct PhotonAccounting {
     std::int64_t traced = 0;
-    std::int64_t on_image = 0;                  // reached the wall inside the wall grid
-    std::int64_t off_image = 0;                 // reached the wall plane outside it
-    std::int64_t total_internal_reflection = 0; // trapped at the milled face, dropped
-    std::int64_t lost = 0;                      // left through the side, or never reach the wall plane
-    double traced_power = 0.0;                  // powers in mm² of flat-face irradiance 1 (collimated: the footprint area)
+    std::int64_t on_image = 0;                   // reached the wall inside the wall grid
+    std::int64_t off_image = 0;                  // reached the wall plane outside it
+    std::int64_t total_internal_reflection = 0;  // trapped at the milled face, dropped
+    std::int64_t lost = 0;                       // left through the side, or never reach the wall plane
+    double traced_power = 0.0;  // powers in mm² of flat-face irradiance 1 (collimated: the footprint area)
     double on_image_power = 0.0;
     double off_image_power = 0.0;
     double total_internal_reflection_power = 0.0;
     double lost_power = 0.0;
-    double fresnel_reflected_power = 0.0;       // reflected away at the faces
+    double fresnel_reflected_power = 0.0;  // reflected away at the faces
 };
 
 struct TraceResult {
@@ -130,8 +132,8 @@ struct TraceResult {
     // flat slab under collimated light gives 1.0 (at the lens centre, for a
     // point light). Row 0 is the top of the wall rectangle.
     Image irradiance;
-    WallGrid wall;                // the grid actually used
-    double distance_mm = 0.0;     // the distance actually used
+    WallGrid wall;             // the grid actually used
+    double distance_mm = 0.0;  // the distance actually used
     PhotonAccounting accounting;
     std::int64_t strata_x = 0, strata_y = 0;  // the photon grid (traced = strata_x * strata_y)
     // Power-weighted landing points of every photon that reached the wall

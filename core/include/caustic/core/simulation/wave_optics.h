@@ -43,24 +43,24 @@ struct WaveOptions {
     Eigen::Vector2d window_origin_mm = Eigen::Vector2d::Zero();  // lower-left corner, on the surface's footprint
     Eigen::Vector2d window_size_mm = Eigen::Vector2d::Zero();    // > 0 each way, inside the footprint
     std::vector<double> wavelengths_nm = {450.0, 500.0, 550.0, 600.0, 650.0};  // equal power each
-    double pitch_mm = 0.0;            // sample pitch on the lens; 0: automatic (see above)
-    int max_samples = 4096;           // samples of the transform per side (memory: 8 bytes each, per thread)
+    double pitch_mm = 0.0;   // sample pitch on the lens; 0: automatic (see above)
+    int max_samples = 4096;  // samples of the transform per side (memory: 8 bytes each, per thread)
     double distance_mm = std::numeric_limits<double>::quiet_NaN();  // flat face to wall; NaN or <= 0: the surface's
-    WallGrid wall;                    // the wall pixels; nx = ny = 0: where the window's rays land, grown by 1 mm
+    WallGrid wall;  // the wall pixels; nx = ny = 0: where the window's rays land, grown by 1 mm
     SurfaceNormals normals = SurfaceNormals::smooth;  // how T is read between samples, as the tracer does
 };
 
 struct WaveResult {
-    Image irradiance;                 // white light on `wall`, the tracer's units
+    Image irradiance;  // white light on `wall`, the tracer's units
     WallGrid wall;
-    double distance_mm = 0.0;         // flat face to wall
-    double pitch_mm = 0.0;            // sample pitch used
-    double required_pitch_mm = 0.0;   // the coarsest pitch that carries every slope of the window
-    int samples_x = 0, samples_y = 0; // samples of the window
-    int fft_x = 0, fft_y = 0;         // transform size (zero-padded for a fine enough wall pitch)
-    double window_power_mm2 = 0.0;    // the light through the window (its area)
-    double on_wall_power_mm2 = 0.0;   // of which on the wall grid (mean over the wavelengths)
-    double aliased_share = 0.0;       // of the window's light, dropped because the pitch could not carry it
+    double distance_mm = 0.0;          // flat face to wall
+    double pitch_mm = 0.0;             // sample pitch used
+    double required_pitch_mm = 0.0;    // the coarsest pitch that carries every slope of the window
+    int samples_x = 0, samples_y = 0;  // samples of the window
+    int fft_x = 0, fft_y = 0;          // transform size (zero-padded for a fine enough wall pitch)
+    double window_power_mm2 = 0.0;     // the light through the window (its area)
+    double on_wall_power_mm2 = 0.0;    // of which on the wall grid (mean over the wavelengths)
+    double aliased_share = 0.0;        // of the window's light, dropped because the pitch could not carry it
     double seconds = 0.0;
 };
 

@@ -16,8 +16,7 @@ struct Image {
     std::vector<float> pixels;
 
     Image() = default;
-    Image(int w, int h, float fill = 0.0f)
-        : width(w), height(h), pixels(static_cast<std::size_t>(w) * h, fill) {}
+    Image(int w, int h, float fill = 0.0f) : width(w), height(h), pixels(static_cast<std::size_t>(w) * h, fill) {}
 
     float& at(int x, int y) { return pixels[static_cast<std::size_t>(y) * width + x]; }
     float at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * width + x]; }
@@ -39,9 +38,7 @@ double srgbToLinear(double encoded);
 double linearToSrgb(double linear);
 
 // Rec. 709 / sRGB primaries: relative luminance of linear RGB.
-inline double luminanceFromLinearRgb(double r, double g, double b) {
-    return 0.2126 * r + 0.7152 * g + 0.0722 * b;
-}
+inline double luminanceFromLinearRgb(double r, double g, double b) { return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
 
 // Sum of all pixels, in double.
 double sum(const Image& image);

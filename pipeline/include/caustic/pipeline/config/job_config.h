@@ -19,35 +19,35 @@ namespace caustic::pipeline {
 // cutter.h, stock.h, which equal configs/machines/egx-600.toml,
 // configs/tools/c2-171-010k.toml and configs/stock/pmma-100x100x10.toml).
 struct MillJob {
-    std::filesystem::path machine;        // [mill] machine: a machine file
-    std::filesystem::path tool;           // [mill] tool: a tool file
-    std::filesystem::path stock;          // [mill] stock: a stock file
-    std::string axis = "x";               // [mill] axis: raster lines along "x" or "y"
-    bool one_way = false;                 // [mill] one_way: every line cut in the same direction
-    double tolerance_mm = 0.005;          // [mill] tolerance_mm: one-sided simplification (mm)
-    double margin_mm = 1.0;               // [mill] margin_mm: moat cleared around the part (mm)
+    std::filesystem::path machine;            // [mill] machine: a machine file
+    std::filesystem::path tool;               // [mill] tool: a tool file
+    std::filesystem::path stock;              // [mill] stock: a stock file
+    std::string axis = "x";                   // [mill] axis: raster lines along "x" or "y"
+    bool one_way = false;                     // [mill] one_way: every line cut in the same direction
+    double tolerance_mm = 0.005;              // [mill] tolerance_mm: one-sided simplification (mm)
+    double margin_mm = 1.0;                   // [mill] margin_mm: moat cleared around the part (mm)
     std::optional<double> draft_stepover_mm;  // [mill] draft_stepover_mm: overrides the tool file's (mm)
     std::optional<double> fine_stepover_mm;   // [mill] fine_stepover_mm: overrides the tool file's (mm)
-    double dry_run_pixel_mm = 0.05;       // [dry_run] pixel_mm: the as-milled heightmap's pitch (mm)
+    double dry_run_pixel_mm = 0.05;           // [dry_run] pixel_mm: the as-milled heightmap's pitch (mm)
 };
 
 // Everything a job file can set for `caustic design` (and `run`).
 struct DesignJob {
     DecomposeOptions decompose;
     AssemblyOptions assembly;
-    std::filesystem::path material;      // [lens] material: a material file; empty: assembly.optics.ior as given
-    double lens_width_mm = 0.0;          // [lens] width_mm: 0, or cols * patch_mm (a check)
+    std::filesystem::path material;  // [lens] material: a material file; empty: assembly.optics.ior as given
+    double lens_width_mm = 0.0;      // [lens] width_mm: 0, or cols * patch_mm (a check)
     std::int64_t simulate_photons = 32'000'000;  // [simulate] photons traced for caustic.png
     std::uint64_t simulate_seed = 1;
     SurfaceNormals simulate_normals = SurfaceNormals::smooth;
-    double mesh_grid_mm = 0.1;           // [mesh] grid_mm: the mesh's sample pitch
-    std::string mesh_format = "stl";     // [mesh] format: stl, obj or ply
+    double mesh_grid_mm = 0.1;        // [mesh] grid_mm: the mesh's sample pitch
+    std::string mesh_format = "stl";  // [mesh] format: stl, obj or ply
     // [light] source_deg, or source_size_mm + source_distance_mm (a lamp, a
     // projector): the light source's angular diameter (degrees), under which
     // `caustic run` traces the designed and as-milled walls a second time. The
     // design itself and the collimated pictures stay a point source's.
     double source_deg = kSunSourceDeg;
-    MillJob mill;                        // [mill], [dry_run]: used by `caustic run` only
+    MillJob mill;  // [mill], [dry_run]: used by `caustic run` only
 };
 
 // Reads every table of a job file over `job` (keys present replace the values

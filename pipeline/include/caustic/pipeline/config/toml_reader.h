@@ -59,15 +59,17 @@ class TableReader {
         } else if constexpr (std::is_integral_v<T>) {
             if (!node->is_integer()) throw InputError(where + " must be an integer");
             const std::int64_t v = node->as_integer()->get();
-            const bool below = std::is_signed_v<T> ? v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) : v < 0;
-            const bool above = v > 0 && static_cast<std::uint64_t>(v) > static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+            const bool below =
+                std::is_signed_v<T> ? v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) : v < 0;
+            const bool above =
+                v > 0 && static_cast<std::uint64_t>(v) > static_cast<std::uint64_t>(std::numeric_limits<T>::max());
             if (below || above) throw InputError(where + " is out of range: " + std::to_string(v));
             out = static_cast<T>(v);
         } else {
             static_assert(std::is_floating_point_v<T>, "read a string, bool, integer or floating-point value");
             if (!node->is_number()) throw InputError(where + " must be a number");
-            const double v = node->is_integer() ? static_cast<double>(node->as_integer()->get())
-                                                : node->as_floating_point()->get();
+            const double v =
+                node->is_integer() ? static_cast<double>(node->as_integer()->get()) : node->as_floating_point()->get();
             if (!std::isfinite(v)) throw InputError(where + " must be finite");
             out = static_cast<T>(v);
         }
