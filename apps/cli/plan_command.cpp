@@ -92,7 +92,8 @@ void runPlan(const PlanCommand& c, bool show_progress) {
     const planner::Plan plan =
         planner::planSurface(surface, machine, tool, stock, o, c.surface.string(), bar.callback());
     bar.finish();
-    pipeline::writePlanDirectory(c.output, plan, machine, tool, stock, o, c.surface.string(), surface.pixel_mm);
+    pipeline::writePlanDirectory(c.output, plan, machine, tool, stock, o, c.surface.string(), surface.pixel_mm,
+                                 c.surface);
 }
 
 }  // namespace caustic::cli

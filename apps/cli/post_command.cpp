@@ -11,6 +11,7 @@
 #include "caustic/core/io/user_files.h"
 #include "caustic/core/util/error.h"
 #include "caustic/pipeline/config/machine_config.h"
+#include "caustic/pipeline/plan_files.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/postproc/program_io.h"
 #include "caustic/postproc/program_reader.h"
@@ -20,6 +21,7 @@ namespace caustic::cli {
 namespace {
 
 struct Plan {
+    nlohmann::json json;  // plan.json as read
     planner::Toolpath toolpath;
     std::optional<planner::Stock> stock;          // as plan.json records it
     std::optional<planner::Point3> touch_off_mm;  // where every tool sets its Z origin
@@ -31,8 +33,9 @@ Plan readPlan(const std::filesystem::path& dir) {
     std::error_code ec;
     if (!std::filesystem::exists(std::filesystem::symlink_status(json_path, ec)))
         throw InputError(dir.string() + ": no plan.json (not a plan directory, or an incomplete plan)");
-    const nlohmann::json j = readJsonObjectFile(json_path, "a plan");
     Plan plan;
+    plan.json = readJsonObjectFile(json_path, "a plan");
+    const nlohmann::json& j = plan.json;
     std::vector<std::string> files;
     try {
         for (const auto& f : j.at("toolpaths")) files.push_back(f.get<std::string>());
@@ -75,6 +78,19 @@ Plan readPlan(const std::filesystem::path& dir) {
     return plan;
 }
 
+// The band as posted: below it is a finding about the plan (a warning, recorded), as `caustic
+// run` checks it; above it the pass leaves material where no lattice point lies in the band.
+void reportBand(const planner::BandMeasure& m, const planner::Band& band) {
+    const std::string figures = fmt::format(
+        "at most {:.2f} um below the compensated path (band {:.1f}), {:.2f} um above (band {:.1f}); "
+        "{:.1f} of {:.1f} mm of line outside the band",
+        m.max_below_mm * 1e3, band.below_mm * 1e3, m.max_above_mm * 1e3, band.above_mm * 1e3, m.outside_mm, m.line_mm);
+    if (m.max_below_mm > band.below_mm + 1e-9)
+        spdlog::warn("the fine pass as posted cuts below its band: {} (recorded in the sidecar)", figures);
+    else
+        spdlog::info("the fine pass as posted keeps its band below the path: {}", figures);
+}
+
 }  // namespace
 
 void addPostCommand(CLI::App& app, PostCommand& c, bool& selected) {
@@ -97,6 +113,17 @@ void addPostCommand(CLI::App& app, PostCommand& c, bool& selected) {
     sub->add_option("--spinup-s", c.options.spinup_s, "Dwell after the spindle starts (s)")->capture_default_str();
     sub->add_flag("--compact", c.options.compact,
                   "RML-1: no newline after each command (a byte less per command on the link)");
+    sub->add_option("--surface", c.surface,
+                    "The design surface the plan was made from, for the band check (default: the one plan.json names)");
+    sub->add_flag("--no-band-check", c.no_band_check,
+                  "Do not measure the lattice fine pass's band on the program (no surface needed)");
+    sub->footer(
+        "The lattice fine pass's band is measured on the program as read back, against the compensated tip path "
+        "recomputed from the design surface, and recorded in the sidecar (passes[].band).\n"
+        "Exit status: 0 when the program is written, also when its fine pass cuts below the band (a warning, "
+        "recorded: a finding about the plan, not bad input); 2 for bad input (a plan, machine, stock or surface "
+        "that cannot be read or is not the one planned, a coordinate outside the envelope), one line on stderr "
+        "and nothing written; 1 for an internal error.");
     sub->callback([&selected] { selected = true; });
 }
 
@@ -154,16 +181,31 @@ void runPost(const PostCommand& c) {
     }
     if (!plan.toolpath.machine.empty() && plan.toolpath.machine != machine.name)
         spdlog::warn("the toolpaths were planned for '{}', posting for '{}'", plan.toolpath.machine, machine.name);
+    if (runs.size() > 1 && postproc::isJobPath(c.output))
+        throw InputError(c.output.string() +
+                         ": name the program (job.rml or job.nc); its job sidecar is written beside it");
+    // The path the band is measured against (the planned stock: the part was clipped to it).
+    std::string unchecked;
+    const std::optional<pipeline::PlanPath> path =
+        c.no_band_check ? std::nullopt
+                        : pipeline::recomputePlanPath(c.plan_dir, plan.json, plan.stock ? *plan.stock : stock,
+                                                      c.surface, unchecked);
+    if (!unchecked.empty()) spdlog::warn("{}", unchecked);
 
-    if (runs.size() > 1) {
-        if (postproc::isJobPath(c.output))
-            throw InputError(c.output.string() +
-                             ": name the program (job.rml or job.nc); its job sidecar is written beside it");
-        pipeline::writePostedJob(
-            c.output, pipeline::postJob(plan.toolpath, machine, stock, lang, *plan.touch_off_mm, c.output, c.options));
-        return;
+    pipeline::PostedJob job;
+    if (runs.size() > 1)
+        job = pipeline::postJob(plan.toolpath, machine, stock, lang, *plan.touch_off_mm, c.output, c.options);
+    else
+        job.programs.push_back(pipeline::post(plan.toolpath, machine, stock, lang, c.options));
+    if (path) {
+        const pipeline::BandReference ref{&path->compensated, &path->between, path->axis, path->band};
+        for (pipeline::PostedProgram& p : job.programs)
+            if (const auto m = pipeline::recordFineBand(p, ref)) reportBand(*m, path->band);
     }
-    pipeline::writePostedProgram(c.output, pipeline::post(plan.toolpath, machine, stock, lang, c.options));
+    if (runs.size() > 1)
+        pipeline::writePostedJob(c.output, job);
+    else
+        pipeline::writePostedProgram(c.output, job.programs.front());
 }
 
 }  // namespace caustic::cli

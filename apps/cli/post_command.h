@@ -9,6 +9,11 @@
 // posted as a job: one complete program per tool, job.1.rml, job.2.rml, and the
 // job sidecar job.job.json listing them with the tool change between them
 // (postproc/job_io.h). A single-tool plan is one program, as it always was.
+// A lattice fine pass's band is measured on the program as read back against the
+// compensated path, recomputed from the design surface plan.json names and checked
+// against its digests (pipeline/plan_files.h PlanPath), and recorded in the sidecar:
+// cutting below the band is a warning (exit 0), a surface that is not the planned one
+// is bad input (exit 2), an older plan without the record posts unchecked with a warning.
 
 #include <filesystem>
 #include <optional>
@@ -29,6 +34,8 @@ struct PostCommand {
     std::optional<std::filesystem::path> machine;  // default: the built-in EGX-600
     std::optional<std::filesystem::path> stock;    // default: the stock plan.json records
     pipeline::PostOptions options;                 // merge tolerance, slope bound, spin-up, compact
+    std::optional<std::filesystem::path> surface;  // the design surface; default: the one plan.json names
+    bool no_band_check = false;                    // skip measuring the lattice fine pass's band
 };
 
 void addPostCommand(CLI::App& app, PostCommand& command, bool& selected);

@@ -21,16 +21,27 @@ std::string hm(double s) {
 
 }  // namespace
 
+std::optional<planner::BandMeasure> fineBand(const PostedProgram& program, const BandReference& ref) {
+    for (const postproc::ProgramPass& pass : program.program.passes)
+        if (pass.name == "fine")
+            return postproc::measureProgramBand(program.parsed, pass, *ref.compensated, ref.axis, ref.band,
+                                                ref.between);
+    return std::nullopt;
+}
+
+std::optional<planner::BandMeasure> recordFineBand(PostedProgram& program, const BandReference& ref) {
+    const std::optional<planner::BandMeasure> m = fineBand(program, ref);
+    if (m)
+        for (postproc::ProgramPass& pass : program.program.passes)
+            if (pass.name == "fine") pass.band = postproc::PassBand{ref.band, *m};
+    return m;
+}
+
 std::optional<planner::BandMeasure> programBand(const planner::Plan& plan, const planner::PlanOptions& options,
                                                 const PostedJob& posted) {
     if (!plan.lattice || posted.programs.empty()) return std::nullopt;
-    const PostedProgram& last = posted.programs.back();
-    for (std::size_t k = 0; k < last.program.passes.size(); ++k)
-        if (last.program.passes[k].name == "fine")
-            return postproc::measureProgramBand(last.parsed, last.program.passes[k], plan.compensated,
-                                                plan.toolpath.passes.back().raster_axis, options.band,
-                                                &plan.compensated_between);
-    return std::nullopt;
+    return fineBand(posted.programs.back(), BandReference{&plan.compensated, &plan.compensated_between,
+                                                          plan.toolpath.passes.back().raster_axis, options.band});
 }
 
 PostedProgram post(const planner::Toolpath& toolpath, const planner::Machine& machine, const planner::Stock& stock,

@@ -8,7 +8,11 @@
 
 #include "caustic/core/io/atomic_file.h"
 #include "caustic/core/io/image_io.h"
+#include "caustic/core/lens/surface.h"
 #include "caustic/core/util/error.h"
+#include "caustic/core/util/hash.h"
+#include "caustic/planner/compensate.h"
+#include "caustic/planner/frame.h"
 #include "caustic/planner/removal.h"
 #include "caustic/planner/toolpath_io.h"
 #include "caustic/postproc/dialect.h"
@@ -62,6 +66,37 @@ nlohmann::json passJson(const planner::ToolpathPass& pass, const planner::PassEs
     return j;
 }
 
+// A grid's identity: FNV-1a of its doubles' bytes (this machine's byte order), in hex.
+std::string digestOf(const planner::Heightmap& h) {
+    const std::string_view bytes(reinterpret_cast<const char*>(h.z_mm.data()), h.z_mm.size() * sizeof(double));
+    return fmt::format("{:016x}", fnv1a64(bytes));
+}
+
+int marginPixels(double margin_mm, double pixel_mm) {
+    return static_cast<int>(std::floor(margin_mm / pixel_mm + 1e-9));  // as planSurface takes it
+}
+
+// What the post needs to recompute the compensated path and its path between samples (PlanPath).
+nlohmann::json bandCheckJson(const planner::Plan& plan, const planner::PlanOptions& o, const std::string& surface_file,
+                             double pixel_mm) {
+    nlohmann::json fractions = nlohmann::json::array(), digests = nlohmann::json::array();
+    for (const planner::PathBetween& b : plan.compensated_between) {
+        fractions.push_back(b.fraction);
+        digests.push_back(digestOf(b.z));
+    }
+    return {{"surface_file", surface_file},
+            {"margin_px", marginPixels(o.margin_mm, pixel_mm)},
+            {"band_above_mm", o.band.above_mm},
+            {"band_below_mm", o.band.below_mm},
+            {"between_fractions", fractions},
+            {"compensated_fnv1a64", digestOf(plan.compensated)},
+            {"between_fnv1a64", digests},
+            {"note",
+             "`caustic post` recomputes the compensated tip path (and the path between samples at these fractions "
+             "of a pixel along the lines) from the surface file (relative to this directory), the tool, the "
+             "placement and the stock, checks it against these digests, and measures the band on the program"}};
+}
+
 // The lattice fine pass: its lattice, band, chords, and the band measured on the toolpath.
 nlohmann::json latticeJson(const planner::Plan& plan, const planner::PlanOptions& o) {
     const planner::LatticeStats& ls = plan.fine_lattice;
@@ -91,9 +126,15 @@ nlohmann::json latticeJson(const planner::Plan& plan, const planner::PlanOptions
 
 void writePlanDirectory(const std::filesystem::path& output, const planner::Plan& plan, const planner::Machine& machine,
                         const planner::Tool& tool, const planner::Stock& stock, const planner::PlanOptions& o,
-                        const std::string& surface_name, double surface_pixel_mm) {
+                        const std::string& surface_name, double surface_pixel_mm,
+                        const std::filesystem::path& surface_file) {
     // The files.
     std::filesystem::create_directories(output);
+    const std::filesystem::path surface_path =
+        surface_file.empty() ? output.parent_path() / surface_name : surface_file;
+    const std::string surface_from_plan = std::filesystem::weakly_canonical(surface_path)
+                                              .lexically_relative(std::filesystem::weakly_canonical(output))
+                                              .generic_string();
     // The previews span the part's own relief.
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (double z : plan.part.z_mm) lo = std::min(lo, z), hi = std::max(hi, z);
@@ -108,7 +149,10 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
         const planner::Heightmap shown = o.simulate ? plan.milled[k] : planner::tipHeights(plan.part, pass, at);
         writePngGrey8(output / (pass.name + ".png"), preview(shown, lo, hi));
         nlohmann::json j = passJson(pass, plan.estimate.passes[k], machine);
-        if (pass.name == "fine" && plan.lattice) j["lattice"] = latticeJson(plan, o);
+        if (pass.name == "fine" && plan.lattice) {
+            j["lattice"] = latticeJson(plan, o);
+            j["lattice"]["band_check"] = bandCheckJson(plan, o, surface_from_plan, surface_pixel_mm);
+        }
         if (o.simulate) {
             const planner::MilledFigures& f = plan.figures[k];
             j["gouge"] = {{"max_mm", f.max_gouge_mm}};
@@ -131,7 +175,13 @@ void writePlanDirectory(const std::filesystem::path& output, const planner::Plan
                                                                            : "ball"},
                    {"tip_diameter_mm", tool.tip_diameter_mm},
                    {"shank_diameter_mm", tool.shank_diameter_mm}};
-    if (tool.shape == planner::CutterShape::Cone) out["tool"]["cone_angle_deg"] = tool.cone_angle_rad * 180.0 / M_PI;
+    // The exact profile too: the post recomputes the compensated path from it.
+    if (tool.shape == planner::CutterShape::Cone) {
+        out["tool"]["cone_angle_deg"] = tool.cone_angle_rad * 180.0 / M_PI;
+        out["tool"]["cone_angle_rad"] = tool.cone_angle_rad;
+    } else {
+        out["tool"]["flute_length_mm"] = tool.flute_length_mm;
+    }
     if (o.rough_tool)
         out["rough_tool"] = {{"name", o.rough_tool->name},
                              {"shape", o.rough_tool->shape == planner::CutterShape::FlatEnd ? "flat" : "ball"},
@@ -201,6 +251,84 @@ planner::Toolpath readPlanToolpath(const std::filesystem::path& dir) {
     if (!any)
         throw InputError(dir.string() + ": no rough.ctp, rest.ctp, draft.ctp or fine.ctp (not a plan directory?)");
     return out;
+}
+
+std::optional<PlanPath> recomputePlanPath(const std::filesystem::path& dir, const nlohmann::json& j,
+                                          const planner::Stock& stock,
+                                          const std::optional<std::filesystem::path>& surface_arg,
+                                          std::string& unchecked) {
+    const std::string what = (dir / "plan.json").string();
+    try {
+        const nlohmann::json* fine = nullptr;
+        if (j.contains("passes"))
+            for (const auto& p : j.at("passes"))
+                if (p.value("name", "") == "fine" && p.contains("lattice")) fine = &p;
+        if (!fine) return std::nullopt;
+        const nlohmann::json& lattice = fine->at("lattice");
+        if (!lattice.contains("band_check")) {
+            unchecked = what +
+                        ": an older plan that does not record what the band check needs: posted without checking the "
+                        "fine pass's band (re-plan to check it)";
+            return std::nullopt;
+        }
+        const nlohmann::json& bc = lattice.at("band_check");
+        const std::filesystem::path file = surface_arg ? *surface_arg : dir / bc.at("surface_file").get<std::string>();
+        std::error_code ec;
+        if (!std::filesystem::exists(file, ec))
+            throw InputError(what + ": the fine pass was planned on " + file.string() +
+                             ", which is not there: give --surface, or --no-band-check to post without the check");
+        const Surface surface = readSurface(file);
+        checkSurface(surface, file.string());
+        // The tool's profile, the placement and the part as planSurface made them.
+        const nlohmann::json& t = j.at("tool");
+        planner::Tool tool;
+        const std::string shape = t.at("shape").get<std::string>();
+        tool.shape = shape == "cone"   ? planner::CutterShape::Cone
+                     : shape == "flat" ? planner::CutterShape::FlatEnd
+                                       : planner::CutterShape::BallEnd;
+        if (shape != "cone" && shape != "flat" && shape != "ball")
+            throw InputError(what + ": tool shape '" + shape + "' is not cone, flat or ball");
+        tool.tip_diameter_mm = t.at("tip_diameter_mm").get<double>();
+        tool.shank_diameter_mm = t.at("shank_diameter_mm").get<double>();
+        if (tool.shape == planner::CutterShape::Cone)
+            tool.cone_angle_rad = t.at("cone_angle_rad").get<double>();
+        else
+            tool.flute_length_mm = t.at("flute_length_mm").get<double>();
+        planner::validate(tool, what + " tool");
+        const nlohmann::json& pl = j.at("placement");
+        planner::PartPlacement placement = planner::placePart(surface, stock);
+        placement.machine_x0_mm = pl.at("machine_x0_mm").get<double>();
+        placement.machine_y0_mm = pl.at("machine_y0_mm").get<double>();
+        placement.floor_z_mm = pl.at("floor_z_mm").get<double>();
+        const int margin_px = bc.at("margin_px").get<int>();
+        if (margin_px < 0) throw InputError(what + ": band_check margin_px must be >= 0");
+        const planner::Heightmap part = planner::machineHeightmap(surface, placement, margin_px, &stock);
+
+        PlanPath out;
+        out.axis = fine->at("axis").get<std::string>() == "y" ? 'y' : 'x';
+        out.band = {bc.at("band_above_mm").get<double>(), bc.at("band_below_mm").get<double>()};
+        auto differs = [&](const planner::Heightmap& h, const nlohmann::json& digest, const std::string& grid) {
+            if (digestOf(h) != digest.get<std::string>())
+                throw InputError(file.string() + " is not the surface " + what + " was planned on (the " + grid +
+                                 " differs from the plan's): give the right --surface, or --no-band-check");
+        };
+        out.compensated = planner::compensate(part, planner::makeFootprint(tool, surface.pixel_mm));
+        differs(out.compensated, bc.at("compensated_fnv1a64"), "compensated path");
+        const auto fractions = bc.at("between_fractions").get<std::vector<double>>();
+        const nlohmann::json& digests = bc.at("between_fnv1a64");
+        if (digests.size() != fractions.size())
+            throw InputError(what + ": band_check lists " + std::to_string(fractions.size()) + " fractions but " +
+                             std::to_string(digests.size()) + " digests");
+        for (std::size_t k = 0; k < fractions.size(); ++k) {
+            if (!(fractions[k] > 0.0 && fractions[k] < 1.0))
+                throw InputError(what + ": band_check's fractions between samples must be in (0, 1)");
+            out.between.push_back({fractions[k], planner::compensateBetween(part, tool, out.axis, fractions[k])});
+            differs(out.between.back().z, digests[k], "path between samples");
+        }
+        return out;
+    } catch (const nlohmann::json::exception& e) {
+        throw InputError(what + ": " + e.what());
+    }
 }
 
 }  // namespace caustic::pipeline

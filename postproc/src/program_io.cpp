@@ -16,6 +16,34 @@ std::filesystem::path metadataPath(const std::filesystem::path& program) {
     return p;
 }
 
+namespace {
+
+// In microns, as plan.json's fine pass records its band; line lengths in mm.
+nlohmann::json bandJson(const PassBand& b) {
+    const planner::BandMeasure& m = b.measured;
+    return {{"band_above_um", b.band.above_mm * 1e3},
+            {"band_below_um", b.band.below_mm * 1e3},
+            {"max_above_um", m.max_above_mm * 1e3},
+            {"max_below_um", m.max_below_mm * 1e3},
+            {"line_mm", m.line_mm},
+            {"outside_band_mm", m.outside_mm},
+            {"moves", m.moves}};
+}
+
+PassBand bandFromJson(const nlohmann::json& j) {
+    PassBand b;
+    b.band.above_mm = j.at("band_above_um").get<double>() * 1e-3;
+    b.band.below_mm = j.at("band_below_um").get<double>() * 1e-3;
+    b.measured.max_above_mm = j.at("max_above_um").get<double>() * 1e-3;
+    b.measured.max_below_mm = j.at("max_below_um").get<double>() * 1e-3;
+    b.measured.line_mm = j.at("line_mm").get<double>();
+    b.measured.outside_mm = j.at("outside_band_mm").get<double>();
+    b.measured.moves = j.at("moves").get<std::size_t>();
+    return b;
+}
+
+}  // namespace
+
 void writeProgramFiles(const std::filesystem::path& path, const Program& program) {
     nlohmann::json j;
     j["format"] = "caustic-program 1";
@@ -26,16 +54,24 @@ void writeProgramFiles(const std::filesystem::path& path, const Program& program
     j["commands"] = program.commands.size();
     j["estimated_s"] = program.estimated_s;
     j["passes"] = nlohmann::json::array();
-    for (const ProgramPass& p : program.passes)
-        j["passes"].push_back({{"name", p.name},
-                               {"first_command", p.first_command},
-                               {"end_command", p.end_command},
-                               {"feed_mm_s", p.feed_mm_s},
-                               {"plunge_feed_mm_s", p.plunge_feed_mm_s},
-                               {"rapid_mm_s", p.rapid_mm_s},
-                               {"spindle_rpm", p.spindle_rpm},
-                               {"safe_z_mm", p.safe_z_mm},
-                               {"estimated_s", p.estimated_s}});
+    for (const ProgramPass& p : program.passes) {
+        std::uint64_t bytes = 0;
+        for (std::size_t c = p.first_command; c < p.end_command && c < program.commands.size(); ++c)
+            bytes += program.commands[c].length;
+        nlohmann::json q = {{"name", p.name},
+                            {"first_command", p.first_command},
+                            {"end_command", p.end_command},
+                            {"commands", p.end_command - p.first_command},
+                            {"bytes", bytes},
+                            {"feed_mm_s", p.feed_mm_s},
+                            {"plunge_feed_mm_s", p.plunge_feed_mm_s},
+                            {"rapid_mm_s", p.rapid_mm_s},
+                            {"spindle_rpm", p.spindle_rpm},
+                            {"safe_z_mm", p.safe_z_mm},
+                            {"estimated_s", p.estimated_s}};
+        if (p.band) q["band"] = bandJson(*p.band);
+        j["passes"].push_back(q);
+    }
     const QuantisationReport& q = program.quantisation;
     j["quantisation"] = {{"max_xy_error_mm", q.max_xy_error_mm},
                          {"max_z_raise_mm", q.max_z_raise_mm},
@@ -82,6 +118,7 @@ bool readProgramMetadata(const std::filesystem::path& path, Program& program) {
             q.spindle_rpm = p.at("spindle_rpm").get<double>();
             q.safe_z_mm = p.at("safe_z_mm").get<double>();
             q.estimated_s = p.at("estimated_s").get<double>();
+            if (p.contains("band")) q.band = bandFromJson(p.at("band"));
             program.passes.push_back(q);
         }
         for (std::size_t k = 0; k < program.passes.size(); ++k)

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_test_surfaces.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/pipeline/plan_files.h"
 #include "caustic/planner/machine.h"
@@ -22,17 +23,7 @@ using test::writeBytes;
 
 const std::string kConfigs = std::string(CAUSTIC_SOURCE_DIR) + "/configs";
 
-// A 3 x 2 mm surface with a dimple, 2 to 3 mm thick.
-Surface dimple() {
-    Surface s = makeSlab(150, 100, 0.02, 3.0);
-    for (int j = 0; j < s.ny; ++j)
-        for (int i = 0; i < s.nx; ++i) {
-            const Eigen::Vector2d p = s.sampleMm(i, j) - Eigen::Vector2d(1.2, 1.0);
-            s.at(i, j) = static_cast<float>(3.0 - std::exp(-p.squaredNorm() / 0.3));
-        }
-    s.base_thickness_mm = 2.0;
-    return s;
-}
+using test::dimple;
 
 // The lattice fine pass may lie a micron below the compensated path (its band); no other pass below at all.
 constexpr double kFineBandBelowMm = 0.001;

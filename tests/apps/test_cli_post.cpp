@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_test_surfaces.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/pipeline/plan_files.h"
 #include "caustic/planner/toolpath_io.h"
@@ -156,14 +157,7 @@ TEST(CliPost, RefusesWhatLeavesTheEnvelopeAndWritesNothing) {
 // half a step (merging off, so that every point is there).
 TEST(CliPost, PlanThenPostRoundTrips) {
     TempDir dir;
-    Surface s = makeSlab(150, 100, 0.02, 3.0);
-    for (int j = 0; j < s.ny; ++j)
-        for (int i = 0; i < s.nx; ++i) {
-            const Eigen::Vector2d p = s.sampleMm(i, j) - Eigen::Vector2d(1.2, 1.0);
-            s.at(i, j) = static_cast<float>(3.0 - std::exp(-p.squaredNorm() / 0.3));
-        }
-    s.base_thickness_mm = 2.0;
-    writeSurface(dir / "s.pfm", s);
+    writeSurface(dir / "s.pfm", test::dimple());
     const std::string configs = std::string(CAUSTIC_SOURCE_DIR) + "/configs";
     auto r =
         runCaustic("plan '" + (dir / "s.pfm").string() + "' -o '" + (dir / "plan").string() + "' --stock " + configs +

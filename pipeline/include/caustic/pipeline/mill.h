@@ -81,6 +81,24 @@ struct MillOutcome {
     std::optional<planner::BandMeasure> rml_band, gcode_band;
 };
 
+// What the lattice fine pass's band is measured against (the post's self-check,
+// postproc/band_check.h): the compensated tip path the pass was planned on, its path
+// between samples, the raster axis and the band. Views: the owner outlives it.
+struct BandReference {
+    const planner::Heightmap* compensated = nullptr;
+    const std::vector<planner::PathBetween>* between = nullptr;
+    char axis = 'x';
+    planner::Band band;
+};
+
+// The band of the pass named "fine" in `program` measured on the program as read back;
+// empty when it holds no fine pass.
+std::optional<planner::BandMeasure> fineBand(const PostedProgram& program, const BandReference& reference);
+
+// fineBand, also recorded in the program's fine pass (postproc::ProgramPass::band: its
+// sidecar carries it).
+std::optional<planner::BandMeasure> recordFineBand(PostedProgram& program, const BandReference& reference);
+
 // The band of the plan's lattice fine pass measured on the posted programs read back (the
 // program holding it: the last); empty when the plan has no lattice fine pass.
 std::optional<planner::BandMeasure> programBand(const planner::Plan& plan, const planner::PlanOptions& options,

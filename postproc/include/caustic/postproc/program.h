@@ -5,10 +5,12 @@
 // Toolpath, the parsers make them from bytes.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "caustic/planner/band_measure.h"
 #include "caustic/planner/machine.h"
 
 namespace caustic::postproc {
@@ -45,6 +47,13 @@ struct Command {
     bool repeatable = true;
 };
 
+// The lattice fine pass's band as the post's self-check measured it on the
+// program read back (band_check.h), against the compensated tip path.
+struct PassBand {
+    planner::Band band;             // the band the pass was planned in
+    planner::BandMeasure measured;  // the largest deviation above and below, the length outside
+};
+
 // The commands of one toolpath pass: [first_command, end_command).
 struct ProgramPass {
     std::string name;  // "draft", "fine"
@@ -56,6 +65,7 @@ struct ProgramPass {
     double spindle_rpm = 0.0;       // spindle speed as written (after the speed code)
     double safe_z_mm = 0.0;         // the pass's safe height, rounded up to the machine's grid
     double estimated_s = 0.0;       // estimated run time; 0 when not estimated
+    std::optional<PassBand> band;   // the lattice fine pass, when the post checked it
 };
 
 // How far quantisation to machine units moved the tip (mm). Heights only ever

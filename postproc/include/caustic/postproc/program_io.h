@@ -6,9 +6,15 @@
 //
 //   {"format": "caustic-program 1", "language": "rml" | "gcode", "machine", "tool",
 //    "bytes", "commands", "estimated_s",
-//    "passes": [{"name", "first_command", "end_command", "feed_mm_s", "plunge_feed_mm_s",
-//                "rapid_mm_s", "spindle_rpm", "safe_z_mm", "estimated_s"}],
+//    "passes": [{"name", "first_command", "end_command", "commands", "bytes", "feed_mm_s",
+//                "plunge_feed_mm_s", "rapid_mm_s", "spindle_rpm", "safe_z_mm", "estimated_s",
+//                "band"?: {"band_above_um", "band_below_um", "max_above_um", "max_below_um",
+//                          "line_mm", "outside_band_mm", "moves"}}],
 //    "quantisation": {"max_xy_error_mm", "max_z_raise_mm", "mean_z_raise_mm", "points", "merged_points"}}
+// A pass's "commands" and "bytes" are its share of the program (derived, not read back);
+// "band" is the lattice fine pass's band as the post measured it on the program read
+// back (ProgramPass::band, band_check.h): the largest deviation above and below the
+// compensated tip path, the line length measured and the length outside the band.
 
 #include <filesystem>
 
