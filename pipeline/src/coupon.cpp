@@ -15,7 +15,7 @@
 #include "caustic/core/lens/target.h"
 #include "caustic/core/util/error.h"
 #include "caustic/core/util/format.h"
-#include "caustic/machine/device.h"
+#include "caustic/pipeline/dry_run.h"
 #include "caustic/pipeline/plan_files.h"
 #include "caustic/planner/frame.h"
 
@@ -197,15 +197,9 @@ Image couponWallPicture(const Coupon& k, const TraceResult& t, double white) {
 }
 
 Surface couponMilledSurface(const Coupon& k, double mechanical_step_z_mm, double pixel_mm) {
-    const planner::PartPlacement& pl = k.plan.placement;
-    const planner::NodeGrid grid = planner::latticeFaceGrid(pl, pixel_mm);
-    Surface face = planner::opticsFaceShell(grid, pl, k.surface);
     planner::SweptFaceOptions o;
     o.mechanical_step_mm = mechanical_step_z_mm;
-    machine::milledFace(k.rml.parsed.moves, k.mill.tool, grid, o, [&](int i0, int j0, int w, int h, const double* z) {
-        planner::setFaceTile(face, pl, i0, j0, w, h, z);
-    });
-    return face;
+    return sweptOpticsFace(k.rml.parsed.moves, k.mill.tool, k.plan.placement, k.surface, pixel_mm, o).face;
 }
 
 std::vector<double> spotLightKept(const Coupon& k, const TraceResult& t) {

@@ -1,7 +1,10 @@
 #include "caustic/pipeline/dry_run.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -89,6 +92,42 @@ std::vector<DryRunOutcome> dryRunJob(const std::vector<const postproc::ParsedPro
     for (std::size_t k = 0; k < programs.size(); ++k)
         runs.push_back(dryRun(*programs[k], m, tools[k], stock, pixel_mm, progress, k ? &runs.back().milled : nullptr));
     return runs;
+}
+
+OpticsFace sweptOpticsFace(const std::vector<postproc::CanonicalMove>& moves, const planner::Tool& tool,
+                           const planner::PartPlacement& placement, const Surface& design, double pixel_mm,
+                           const planner::SweptFaceOptions& options, const planner::Heightmap* floor,
+                           const ProgressSink& progress) {
+    const auto start = std::chrono::steady_clock::now();
+    const planner::NodeGrid grid = planner::latticeFaceGrid(placement, pixel_mm);
+    const int tile = std::max(options.tile_px, 8);
+    const double tiles = double((grid.nx + tile - 1) / tile) * ((grid.ny + tile - 1) / tile);
+    std::mutex report;  // the sink is called from several threads at once
+    long done = 0;
+    OpticsFace out{planner::opticsFaceShell(grid, placement, design), {}, 0.0};
+    // The floor's pixel holding a node (clamped: the face lies inside the stock the floor covers).
+    auto floorAt = [&](int i, int j) {
+        const int fi =
+            std::clamp(static_cast<int>(std::floor((grid.xMm(i) - floor->x0_mm) / floor->pixel_mm)), 0, floor->nx - 1);
+        const int fj =
+            std::clamp(static_cast<int>(std::floor((grid.yMm(j) - floor->y0_mm) / floor->pixel_mm)), 0, floor->ny - 1);
+        return floor->at(fi, fj);
+    };
+    out.stats = machine::milledFace(moves, tool, grid, options, [&](int i0, int j0, int w, int h, const double* z) {
+        std::vector<double> lowest(z, z + static_cast<std::size_t>(w) * h);
+        if (floor)
+            for (int j = 0; j < h; ++j)
+                for (int i = 0; i < w; ++i) {
+                    double& v = lowest[static_cast<std::size_t>(j) * w + i];
+                    v = std::min(v, floorAt(i0 + i, j0 + j));
+                }
+        planner::setFaceTile(out.face, placement, i0, j0, w, h, lowest.data());
+        const std::lock_guard<std::mutex> lock(report);
+        progress.report("as-milled face", double(++done) / tiles, std::to_string(done) + " tiles");
+    });
+    progress.done();
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
 }
 
 DryRunTotals dryRunTotals(const std::vector<DryRunOutcome>& runs) {

@@ -193,17 +193,53 @@ void dryRunStage(Run& r) {
     writeFileAtomically(r.dir / "milled.json", j.dump(2) + "\n");
 }
 
-// ---- 6. The as-milled surface back in the optics frame, and its caustic.
-void asMilledStage(Run& r) {
+// ---- 6. The face the programs cut, in the optics frame, and its caustic.
+// The finishing cone swept exactly along what the simulated mill executed of the
+// last program, on what the earlier ones (a roughing end mill) left. Its Z is
+// continuous: the machine's Z steps (a few wavelengths of delay, a tread of
+// 10-20 um on the lens's slopes) are a grating, which rays cannot model and a
+// 0.01 mm face cannot hold.
+void sweptFaceOf(Run& r) {
+    RunOutcome& o = r.out;
+    AsMilledFace& f = o.milled_face;
+    f.swept = true;
+    f.pixel_mm = o.job.design.mill.face_pixel_mm;
+    f.mechanical_step_z_mm = 0.0;
+    planner::SweptFaceOptions so;
+    so.mechanical_step_mm = f.mechanical_step_z_mm;
+    const planner::Heightmap* floor = o.dry_run.size() > 1 ? &o.dry_run[o.dry_run.size() - 2].milled : nullptr;
+    OpticsFace face = sweptOpticsFace(o.dry_run.back().moves, o.job.tool, o.mill.plan.placement,
+                                      o.design.assembly.surface, f.pixel_mm, so, floor, r.progress);
+    o.milled = std::move(face.face);
+    f.stats = face.stats;
+    f.seconds = face.seconds;
+}
+
+// A finishing tool the sweep does not know: the dry run's stock, on its own grid.
+void dryRunFaceOf(Run& r) {
     RunOutcome& o = r.out;
     const Surface& surface = o.design.assembly.surface;
     const double px = o.job.design.mill.dry_run_pixel_mm;
+    r.warn(
+        fmt::format("The finishing tool '{}' is not a cone: the as-milled face traced is the dry run's stock at {} mm, "
+                    "which cannot show the fine pass's lines or the machine's steps.",
+                    o.job.tool.name, general(px)));
     Surface grid = surface;  // the design's optics on the dry run's grid
     grid.pixel_mm = px;
     grid.nx = static_cast<int>(std::floor(surface.widthMm() / px + 1e-9));
     grid.ny = static_cast<int>(std::floor(surface.heightMm() / px + 1e-9));
     grid.thickness_mm.assign(static_cast<std::size_t>(grid.nx) * grid.ny, 0.0f);
     o.milled = planner::opticsSurface(o.dry_run.back().milled, o.mill.plan.placement, grid);
+    o.milled_face = {false, px, 0.0, {}, 0.0};
+}
+
+void asMilledStage(Run& r) {
+    RunOutcome& o = r.out;
+    const Surface& surface = o.design.assembly.surface;
+    if (o.job.tool.shape == planner::CutterShape::Cone)
+        sweptFaceOf(r);
+    else
+        dryRunFaceOf(r);
     writeSurface(r.dir / "milled-surface.pfm", o.milled);
     const TraceResult trace = tracePhotons(o.milled, o.design.trace_options, r.progress.callback());
     r.progress.done();
@@ -428,6 +464,15 @@ nlohmann::json runJson(const RunOutcome& o) {
         rj["fine_band_as_posted"] = {{"rml", band(*m.rml_band)}, {"gcode", band(*m.gcode_band)}};
     }
     rj["dry_run_pixel_mm"] = job.design.mill.dry_run_pixel_mm;
+    const AsMilledFace& f = o.milled_face;
+    rj["as_milled_face"] = {{"swept", f.swept},
+                            {"pixel_mm", f.pixel_mm},
+                            {"nodes", {o.milled.nx, o.milled.ny}},
+                            {"mechanical_step_z_mm", f.mechanical_step_z_mm},
+                            {"moves_below_top", f.stats.segments},
+                            {"evaluations", f.stats.evaluations},
+                            {"tiles", f.stats.tiles},
+                            {"seconds", f.seconds}};
     nlohmann::json steps = nlohmann::json::array();
     for (const StepTime& s : o.steps)
         steps.push_back({{"step", s.name}, {"seconds", s.seconds}, {"peak_rss_mb", s.peak_rss_mb}});

@@ -69,6 +69,17 @@ HtmlSection surfaceSection(const RunOutcome& o) {
     return s;
 }
 
+// What the traced as-milled face is, in words.
+std::string milledFaceText(const RunOutcome& o) {
+    const AsMilledFace& f = o.milled_face;
+    if (!f.swept) return fmt::format("the dry run's stock at {} mm, back in the optics frame", general(f.pixel_mm));
+    if (f.mechanical_step_z_mm <= 0.0)
+        return fmt::format("the cutter swept exactly along the simulated mill's moves, at {} mm, its Z continuous",
+                           general(f.pixel_mm));
+    return fmt::format("the cutter swept exactly along the simulated mill's moves, at {} mm, its Z in {} mm steps",
+                       general(f.pixel_mm), general(f.mechanical_step_z_mm));
+}
+
 HtmlSection causticSection(const RunOutcome& o) {
     const DesignMetrics& m = o.design.metrics;
     HtmlSection s{"caustic", "The caustic: target, ideal surface, as milled; collimated and under the job's light", {}};
@@ -79,9 +90,8 @@ HtmlSection causticSection(const RunOutcome& o) {
                      m.caustic_vs_target.ssim, m.caustic_vs_mixture.ssim),
          kWallPx},
         {"report/milled-caustic.png",
-         fmt::format("As milled (the dry run's stock at {} mm, back in the optics frame): SSIM {:.3f} against the "
-                     "target, {:.3f} against the ideal caustic.",
-                     o.job.design.mill.dry_run_pixel_mm, o.milled_vs_target.ssim, o.milled_vs_ideal.ssim),
+         fmt::format("As milled ({}): SSIM {:.3f} against the target, {:.3f} against the ideal caustic.",
+                     milledFaceText(o), o.milled_vs_target.ssim, o.milled_vs_ideal.ssim),
          kWallPx},
     }});
     const SourceWalls& u = o.under_source;
@@ -236,9 +246,7 @@ HtmlSection toolpathSection(const RunOutcome& o) {
                                                pass.name, pass.stepover_mm, std::string(1, pass.raster_axis)),
                                    360});
     previews.images.push_back({"report/milled-relief.png",
-                               fmt::format("The dry run's as-milled face ({} mm pixels) in the optics frame.",
-                                           o.job.design.mill.dry_run_pixel_mm),
-                               360});
+                               fmt::format("The as-milled face ({}) in the optics frame.", milledFaceText(o)), 360});
     s.blocks.push_back(previews);
     const double simulated_s = dryRunTotals(o.dry_run).simulated_time_s;
     s.blocks.push_back(HtmlParagraph{fmt::format(

@@ -3,6 +3,7 @@
 // exit 2, nothing written).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -142,15 +143,18 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
     EXPECT_EQ(e["passes"][0]["name"], "draft");
     EXPECT_EQ(e["passes"][1]["name"], "fine");
 
-    // The as-milled surface, back in the optics frame: the designed lens, not its mirror
-    // image, and never thinner than the design (no gouge) by more than a machine step.
+    // The as-milled face, in the optics frame: the designed lens, not its mirror image, swept
+    // exactly on the 0.01 mm lattice (a node on each footprint edge, so one pitch wider).
     const Surface design = readSurface(out / "design/surface.pfm");
     const Surface milled = readSurface(out / "milled-surface.pfm");
-    EXPECT_NEAR(milled.widthMm(), design.widthMm(), 1e-9);
-    EXPECT_NEAR(milled.pixel_mm, 0.05, 1e-12);
+    EXPECT_NEAR(milled.pixel_mm, 0.01, 1e-12);
+    EXPECT_NEAR(milled.widthMm(), design.widthMm() + 0.01, 1e-9);
+    EXPECT_TRUE(j["as_milled_face"]["swept"].get<bool>());
+    EXPECT_DOUBLE_EQ(j["as_milled_face"]["mechanical_step_z_mm"].get<double>(), 0.0);  // rays: a continuous Z
+    EXPECT_EQ(j["as_milled_face"]["nodes"][0].get<int>(), milled.nx);
     std::vector<double> m, same, flipped;
-    int thinner = 0;
-    double mean_residual = 0.0;
+    double mean_residual = 0.0, deepest_at_samples = 0.0;
+    int samples = 0, deeper = 0;
     for (int jj = 0; jj < milled.ny; ++jj)
         for (int i = 0; i < milled.nx; ++i) {
             const Eigen::Vector2d p = milled.sampleMm(i, jj);
@@ -160,19 +164,27 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
             m.push_back(milled.at(i, jj));
             same.push_back(t);
             flipped.push_back(sampleSurface(design, mirror.x(), mirror.y()).t_mm);
-            thinner += milled.at(i, jj) < t - 0.011;
             mean_residual += (milled.at(i, jj) - t) / (static_cast<double>(milled.nx) * milled.ny);
+            // Every other node is a design sample (the compensation is exact there; between
+            // samples the design's interpolation across a patch border's step is not the part).
+            if (i % 2 == 1 && jj % 2 == 1) {
+                deepest_at_samples = std::max(deepest_at_samples, t - milled.at(i, jj));
+                ++samples;
+                deeper += t - milled.at(i, jj) > 0.0022;
+            }
         }
     const double c_same = correlation(m, same), c_flipped = correlation(m, flipped);
     std::printf(
-        "as milled: correlation %.3f with the design, %.3f with its mirror image; %d of %zu samples thinner; "
-        "mean residual %.4f mm\n",
-        c_same, c_flipped, thinner, m.size(), mean_residual);
+        "as milled: correlation %.3f with the design, %.3f with its mirror image; deepest below a design sample "
+        "%.2f um, %d of %d samples deeper than 2.2 um; mean residual %.4f mm\n",
+        c_same, c_flipped, deepest_at_samples * 1e3, deeper, samples, mean_residual);
     EXPECT_GT(c_same, 0.9);
     EXPECT_GT(c_same, c_flipped + 0.2);
-    // Thinner only where the dry run's 0.05 mm grid meets the steps at the patch borders: the
-    // removal puts the 0.04 mm raster's tip samples on the nearest node (up to 0.025 mm off).
-    EXPECT_LT(thinner, static_cast<int>(m.size() / 100));
+    // No gouge: below a design sample by no more than the exact sweep's 2.1 um of the lattice
+    // pass inside the part (its band's micron below the path, and the tip's edge between the
+    // points where the path is known), and 3.8 um at the rim (tests/postproc/test_lattice_pass.cpp).
+    EXPECT_LT(deeper, samples / 10000);
+    EXPECT_LT(deepest_at_samples, 0.001 + 0.004);
     EXPECT_GE(mean_residual, 0.0);
     EXPECT_LT(mean_residual, 0.05);
 }
@@ -196,6 +208,7 @@ TEST(CliRun, BadInputIsOneLineExitTwoNothingWritten) {
         {image + " --job " + job("axis.toml", "[mill]\naxis = \"z\"\n"), "mill.axis"},
         {image + " --job " + job("step.toml", "[mill]\nfine_stepover_mm = -1\n"), "mill.fine_stepover_mm"},
         {image + " --job " + job("pixel.toml", "[dry_run]\npixel_mm = 0.015\n"), "dry_run.pixel_mm"},
+        {image + " --job " + job("face.toml", "[dry_run]\nface_pixel_mm = 0\n"), "dry_run.face_pixel_mm"},
         {image + " --job " + job("stock.toml", "[mill]\nstock = \"nowhere.toml\"\n"), "nowhere.toml"},
     };
     for (const auto& [args, expected] : cases) {

@@ -82,6 +82,9 @@ void validate(const DesignJob& job, const std::string& where) {
             fail(std::string(key) + " must be > 0, got " + std::to_string(*v));
     if (!(m.dry_run_pixel_mm > 0.0) || !std::isfinite(m.dry_run_pixel_mm))
         fail("dry_run.pixel_mm must be > 0, got " + std::to_string(m.dry_run_pixel_mm));
+    // Finer than a micron nobody needs (and 1e9 nodes); coarser than 0.05 mm cannot hold a fine pass's line.
+    if (!(m.face_pixel_mm >= 0.001 && m.face_pixel_mm <= 0.05))
+        fail("dry_run.face_pixel_mm must be 0.001 to 0.05 mm, got " + general(m.face_pixel_mm));
     try {
         validateSurfaceSize(job.assembly, job.decompose.gaussians);  // after the lens's shape is known to be right
     } catch (const InputError& e) {
@@ -252,6 +255,7 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
     if (const toml::table* t = root["dry_run"].as_table()) {
         TableReader r(t, file, "dry_run");
         r.read("pixel_mm", job.mill.dry_run_pixel_mm);
+        r.read("face_pixel_mm", job.mill.face_pixel_mm);
         r.rejectUnknown();
     }
     validate(job, file);

@@ -9,11 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "caustic/core/lens/surface.h"
 #include "caustic/pipeline/progress.h"
 #include "caustic/planner/cutter.h"
+#include "caustic/planner/frame.h"
 #include "caustic/planner/heightmap.h"
 #include "caustic/planner/machine.h"
 #include "caustic/planner/stock.h"
+#include "caustic/planner/swept_face.h"
 #include "caustic/postproc/canonical_move.h"
 #include "caustic/postproc/program_reader.h"
 
@@ -54,6 +57,23 @@ struct DryRunTotals {
     double simulated_time_s = 0.0, machine_time_s = 0.0, removed_mm3 = 0.0;
 };
 DryRunTotals dryRunTotals(const std::vector<DryRunOutcome>& runs);
+
+// The as-milled face in the optics frame (planner::opticsFaceShell: `design`'s
+// optics), on the nodes of the machine's lattice at `pixel_mm` over the part's
+// footprint (planner::latticeFaceGrid): the cone `tool` swept exactly along
+// `moves` (planner/swept_face.h says what that assumes), tile by tile; where
+// `floor` (an earlier program's dry-run stock, machine frame: a roughing end
+// mill the sweep's closed forms do not know) is lower at a node's pixel, that.
+// Throws InputError for a tool that is not a cone (swept_face.h).
+struct OpticsFace {
+    Surface face;
+    planner::SweptFaceStats stats;
+    double seconds = 0.0;  // wall time of the sweep
+};
+OpticsFace sweptOpticsFace(const std::vector<postproc::CanonicalMove>& moves, const planner::Tool& tool,
+                           const planner::PartPlacement& placement, const Surface& design, double pixel_mm,
+                           const planner::SweptFaceOptions& options, const planner::Heightmap* floor = nullptr,
+                           const ProgressSink& progress = {});
 
 // milled.json's figures (without "program", which the caller names).
 nlohmann::json dryRunJson(const DryRunOutcome& outcome);

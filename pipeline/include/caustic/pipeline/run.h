@@ -10,7 +10,10 @@
 //   estimate   estimate-rml.json, estimate-gcode.json (a job's: each program, the change, the sum)
 //   dry-run    milled.pfm (+ .json): the RML-1 program on the simulated mill (a job's
 //              programs in order on one stock, each with its own tool)
-//   as milled  milled-surface.pfm (+ .json): back in the optics frame, and its
+//   as milled  milled-surface.pfm (+ .json): the face the programs cut, in the
+//              optics frame: the finishing cone swept exactly along what the
+//              simulated mill executed ([dry_run] face_pixel_mm, the machine
+//              file's mechanical Z step; pipeline::sweptOpticsFace), and its
 //              caustic report/milled-caustic.png
 //   source     report/source-caustic.png, source-milled-caustic.png: the designed
 //              and as-milled walls again under the job's light source ([light]
@@ -94,6 +97,18 @@ SourceWalls traceUnderSource(const Surface& designed, const Surface& milled, con
 // "in sunlight (0.53°)" for the sun, else "under the job's light, X°".
 std::string sourceLabel(double source_deg);
 
+// How the traced as-milled face was made.
+struct AsMilledFace {
+    // true: swept exactly (sweptOpticsFace); false: the dry run's stock back in
+    // the optics frame (a finishing tool that is not a cone, which the sweep's
+    // closed forms do not know)
+    bool swept = false;
+    double pixel_mm = 0.0;
+    double mechanical_step_z_mm = 0.0;  // the tip's z stands on multiples of this (0: continuous)
+    planner::SweptFaceStats stats;
+    double seconds = 0.0;  // the sweep's wall time
+};
+
 struct RunOutcome {
     RunJob job;
     DesignOutcome design;
@@ -103,7 +118,8 @@ struct RunOutcome {
     bool stock_thickened = false;
     MillOutcome mill;
     std::vector<DryRunOutcome> dry_run;  // of job.rml, or of each program of the RML-1 job in order
-    Surface milled;                      // the dry run's face in the optics frame
+    Surface milled;                      // the as-milled face in the optics frame, as traced
+    AsMilledFace milled_face;            // how it was made
     ImageComparison milled_vs_target{};  // its caustic against the target
     ImageComparison milled_vs_ideal{};   // and against the designed surface's caustic
     SourceWalls under_source;            // the designed and as-milled walls under the job's light source

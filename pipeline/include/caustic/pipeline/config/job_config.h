@@ -33,6 +33,7 @@ struct MillJob {
     std::optional<double> draft_stepover_mm;  // [mill] draft_stepover_mm: overrides the tool file's (mm)
     std::optional<double> fine_stepover_mm;   // [mill] fine_stepover_mm: overrides the tool file's (mm)
     double dry_run_pixel_mm = 0.05;           // [dry_run] pixel_mm: the as-milled heightmap's pitch (mm)
+    double face_pixel_mm = 0.01;              // [dry_run] face_pixel_mm: the traced as-milled face's pitch (mm)
 };
 
 // Everything a job file can set for `caustic design` (and `run`).
