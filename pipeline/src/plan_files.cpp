@@ -122,6 +122,25 @@ nlohmann::json latticeJson(const planner::Plan& plan, const planner::PlanOptions
              "band in a column with none in it, or a chord across such a gap (at most one z step above)"}};
 }
 
+// The tool's profile as plan.json records it (its name and conditions do not shape the path).
+planner::Tool plannedTool(const nlohmann::json& t, const std::string& what) {
+    planner::Tool tool;
+    const std::string shape = t.at("shape").get<std::string>();
+    if (shape != "cone" && shape != "flat" && shape != "ball")
+        throw InputError(what + ": tool shape '" + shape + "' is not cone, flat or ball");
+    tool.shape = shape == "cone"   ? planner::CutterShape::Cone
+                 : shape == "flat" ? planner::CutterShape::FlatEnd
+                                   : planner::CutterShape::BallEnd;
+    tool.tip_diameter_mm = t.at("tip_diameter_mm").get<double>();
+    tool.shank_diameter_mm = t.at("shank_diameter_mm").get<double>();
+    if (tool.shape == planner::CutterShape::Cone)
+        tool.cone_angle_rad = t.at("cone_angle_rad").get<double>();
+    else
+        tool.flute_length_mm = t.at("flute_length_mm").get<double>();
+    planner::validate(tool, what + " tool");
+    return tool;
+}
+
 }  // namespace
 
 void writePlanDirectory(const std::filesystem::path& output, const planner::Plan& plan, const planner::Machine& machine,
@@ -279,49 +298,45 @@ std::optional<PlanPath> recomputePlanPath(const std::filesystem::path& dir, cons
                              ", which is not there: give --surface, or --no-band-check to post without the check");
         const Surface surface = readSurface(file);
         checkSurface(surface, file.string());
-        // The tool's profile, the placement and the part as planSurface made them.
-        const nlohmann::json& t = j.at("tool");
-        planner::Tool tool;
-        const std::string shape = t.at("shape").get<std::string>();
-        tool.shape = shape == "cone"   ? planner::CutterShape::Cone
-                     : shape == "flat" ? planner::CutterShape::FlatEnd
-                                       : planner::CutterShape::BallEnd;
-        if (shape != "cone" && shape != "flat" && shape != "ball")
-            throw InputError(what + ": tool shape '" + shape + "' is not cone, flat or ball");
-        tool.tip_diameter_mm = t.at("tip_diameter_mm").get<double>();
-        tool.shank_diameter_mm = t.at("shank_diameter_mm").get<double>();
-        if (tool.shape == planner::CutterShape::Cone)
-            tool.cone_angle_rad = t.at("cone_angle_rad").get<double>();
-        else
-            tool.flute_length_mm = t.at("flute_length_mm").get<double>();
-        planner::validate(tool, what + " tool");
+        auto notPlanned = [&](const std::string& why) {
+            return InputError(file.string() + " is not the surface " + what + " was planned on (" + why +
+                              "): give the right --surface, or --no-band-check");
+        };
         const nlohmann::json& pl = j.at("placement");
+        if (surface.pixel_mm != j.at("settings").at("pixel_mm").get<double>() ||
+            surface.widthMm() != pl.at("width_mm").get<double>() ||
+            surface.heightMm() != pl.at("height_mm").get<double>())
+            throw notPlanned("another size or pixel");
+        // The tool's profile, the placement and the part as planSurface made them.
+        const planner::Tool tool = plannedTool(j.at("tool"), what);
         planner::PartPlacement placement = planner::placePart(surface, stock);
         placement.machine_x0_mm = pl.at("machine_x0_mm").get<double>();
         placement.machine_y0_mm = pl.at("machine_y0_mm").get<double>();
         placement.floor_z_mm = pl.at("floor_z_mm").get<double>();
         const int margin_px = bc.at("margin_px").get<int>();
         if (margin_px < 0) throw InputError(what + ": band_check margin_px must be >= 0");
+        const auto fractions = bc.at("between_fractions").get<std::vector<double>>();
+        const nlohmann::json& digests = bc.at("between_fnv1a64");
+        if (fractions.size() > 32)  // at most 16 lattice columns a pixel and the tip's two edges
+            throw InputError(what + ": band_check lists " + std::to_string(fractions.size()) +
+                             " fractions between samples, more than 32");
+        if (digests.size() != fractions.size())
+            throw InputError(what + ": band_check lists " + std::to_string(fractions.size()) + " fractions but " +
+                             std::to_string(digests.size()) + " digests");
+        for (const double f : fractions)
+            if (!(f > 0.0 && f < 1.0))
+                throw InputError(what + ": band_check's fractions between samples must be in (0, 1)");
         const planner::Heightmap part = planner::machineHeightmap(surface, placement, margin_px, &stock);
 
         PlanPath out;
         out.axis = fine->at("axis").get<std::string>() == "y" ? 'y' : 'x';
         out.band = {bc.at("band_above_mm").get<double>(), bc.at("band_below_mm").get<double>()};
         auto differs = [&](const planner::Heightmap& h, const nlohmann::json& digest, const std::string& grid) {
-            if (digestOf(h) != digest.get<std::string>())
-                throw InputError(file.string() + " is not the surface " + what + " was planned on (the " + grid +
-                                 " differs from the plan's): give the right --surface, or --no-band-check");
+            if (digestOf(h) != digest.get<std::string>()) throw notPlanned("the " + grid + " differs from the plan's");
         };
         out.compensated = planner::compensate(part, planner::makeFootprint(tool, surface.pixel_mm));
         differs(out.compensated, bc.at("compensated_fnv1a64"), "compensated path");
-        const auto fractions = bc.at("between_fractions").get<std::vector<double>>();
-        const nlohmann::json& digests = bc.at("between_fnv1a64");
-        if (digests.size() != fractions.size())
-            throw InputError(what + ": band_check lists " + std::to_string(fractions.size()) + " fractions but " +
-                             std::to_string(digests.size()) + " digests");
         for (std::size_t k = 0; k < fractions.size(); ++k) {
-            if (!(fractions[k] > 0.0 && fractions[k] < 1.0))
-                throw InputError(what + ": band_check's fractions between samples must be in (0, 1)");
             out.between.push_back({fractions[k], planner::compensateBetween(part, tool, out.axis, fractions[k])});
             differs(out.between.back().z, digests[k], "path between samples");
         }

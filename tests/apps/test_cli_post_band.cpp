@@ -180,6 +180,12 @@ TEST(CliPostBand, CatchesAnEditedPlanAndRefusesAnotherSurface) {
     EXPECT_EQ(test::countLines(r.err), 1) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "stale.rml"));
     EXPECT_FALSE(std::filesystem::exists(dir / "stale.rml.json"));
+    // Another surface named: refused before any work.
+    writeSurface(dir / "other.pfm", makeSlab(100, 100, 0.02, 3.0));
+    r = post(dir, "other.rml", "--surface " + quoted(dir / "other.pfm"));
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("another size or pixel"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "other.rml"));
     // Skipped on request: posted, no band recorded.
     r = post(dir, "skipped.rml", "--no-band-check");
     ASSERT_EQ(r.exit_code, 0) << r.err;
