@@ -199,7 +199,8 @@ Image couponWallPicture(const Coupon& k, const TraceResult& t, double white) {
 Surface couponMilledSurface(const Coupon& k, double mechanical_step_z_mm, double pixel_mm) {
     planner::SweptFaceOptions o;
     o.mechanical_step_mm = mechanical_step_z_mm;
-    return sweptOpticsFace(k.rml.parsed.moves, k.mill.tool, k.plan.placement, k.surface, pixel_mm, o).face;
+    const planner::NodeGrid grid = planner::latticeFaceGrid(k.plan.placement, pixel_mm);
+    return sweptOpticsFace(k.rml.parsed.moves, k.mill.tool, k.plan.placement, k.surface, grid, o).face;
 }
 
 std::vector<double> spotLightKept(const Coupon& k, const TraceResult& t) {

@@ -95,11 +95,10 @@ std::vector<DryRunOutcome> dryRunJob(const std::vector<const postproc::ParsedPro
 }
 
 OpticsFace sweptOpticsFace(const std::vector<postproc::CanonicalMove>& moves, const planner::Tool& tool,
-                           const planner::PartPlacement& placement, const Surface& design, double pixel_mm,
-                           const planner::SweptFaceOptions& options, const planner::Heightmap* floor,
-                           const ProgressSink& progress) {
+                           const planner::PartPlacement& placement, const Surface& design,
+                           const planner::NodeGrid& grid, const planner::SweptFaceOptions& options,
+                           const planner::Heightmap* floor, const ProgressSink& progress) {
     const auto start = std::chrono::steady_clock::now();
-    const planner::NodeGrid grid = planner::latticeFaceGrid(placement, pixel_mm);
     const int tile = std::max(options.tile_px, 8);
     const double tiles = double((grid.nx + tile - 1) / tile) * ((grid.ny + tile - 1) / tile);
     std::mutex report;  // the sink is called from several threads at once
@@ -123,7 +122,8 @@ OpticsFace sweptOpticsFace(const std::vector<postproc::CanonicalMove>& moves, co
                 }
         planner::setFaceTile(out.face, placement, i0, j0, w, h, lowest.data());
         const std::lock_guard<std::mutex> lock(report);
-        progress.report("as-milled face", double(++done) / tiles, std::to_string(done) + " tiles");
+        ++done;
+        progress.report("as-milled face", double(done) / tiles, std::to_string(done) + " tiles");
     });
     progress.done();
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -19,6 +19,7 @@
 #include "caustic/pipeline/run_report.h"
 #include "caustic/planner/frame.h"
 #include "caustic/planner/plan.h"
+#include "caustic/report/wave_check_section.h"
 #include "json_figures.h"
 #include "run_pictures.h"
 
@@ -103,16 +104,26 @@ void planStage(Run& r) {
                        surface.pixel_mm);
 }
 
+// The lattice fine pass's band measured on the program holding it, as read back,
+// and recorded in its fine pass (so its sidecar carries it).
+std::optional<planner::BandMeasure> recordBand(Run& r, PostedProgram& program) {
+    const MillOutcome& m = r.out.mill;
+    if (!m.plan.lattice) return std::nullopt;
+    return recordFineBand(program, BandReference{&m.plan.compensated, &m.plan.compensated_between,
+                                                 m.plan.toolpath.passes.back().raster_axis, m.plan_options.band});
+}
+
 // ---- 3. Post both languages (post's defaults): one program each, or a job of one per tool.
 // `output` names the files (job.rml: job.rml, or job.1.rml, job.2.rml, job.job.json).
 void postLanguage(Run& r, postproc::Language lang, const fs::path& output, PostedJob& posted,
-                  std::vector<std::string>& files, std::string& job_file) {
+                  std::vector<std::string>& files, std::string& job_file, std::optional<planner::BandMeasure>& band) {
     RunOutcome& o = r.out;
     const planner::Toolpath& toolpath = o.mill.plan.toolpath;
     const fs::path where = fs::relative(output.parent_path(), r.dir);
     auto named = [&](const fs::path& p) { return (where / p.filename()).lexically_normal().string(); };
     if (planner::toolRuns(toolpath).size() < 2) {
         posted.programs.push_back(post(toolpath, o.job.machine, o.stock, lang));
+        band = recordBand(r, posted.programs.back());
         writePostedProgram(output, posted.programs.front());
         files = {named(output)};
         return;
@@ -123,6 +134,7 @@ void postLanguage(Run& r, postproc::Language lang, const fs::path& output, Poste
             "set each tool's Z origin on (the touch-off point): a larger stock or a smaller mill.margin_mm");
     fs::create_directories(output.parent_path());
     posted = postJob(toolpath, o.job.machine, o.stock, lang, *o.mill.plan.touch_off_mm, output);
+    band = recordBand(r, posted.programs.back());
     writePostedJob(output, posted);
     for (const postproc::JobProgram& p : posted.job.programs) files.push_back(named(p.file));
     job_file = named(postproc::jobPath(output));
@@ -130,12 +142,10 @@ void postLanguage(Run& r, postproc::Language lang, const fs::path& output, Poste
 
 void postStage(Run& r) {
     MillOutcome& m = r.out.mill;
-    postLanguage(r, postproc::Language::Rml1, r.dir / "job.rml", m.rml, m.rml_files, m.rml_job_file);
+    postLanguage(r, postproc::Language::Rml1, r.dir / "job.rml", m.rml, m.rml_files, m.rml_job_file, m.rml_band);
     const bool job = !m.rml_job_file.empty();
     postLanguage(r, postproc::Language::Gcode, job ? r.dir / "gcode" / "job.nc" : r.dir / "job.nc", m.gcode,
-                 m.gcode_files, m.gcode_job_file);
-    m.rml_band = programBand(m.plan, m.plan_options, m.rml);
-    m.gcode_band = programBand(m.plan, m.plan_options, m.gcode);
+                 m.gcode_files, m.gcode_job_file, m.gcode_band);
 }
 
 // ---- 4. Estimate them.
@@ -208,8 +218,9 @@ void sweptFaceOf(Run& r) {
     planner::SweptFaceOptions so;
     so.mechanical_step_mm = f.mechanical_step_z_mm;
     const planner::Heightmap* floor = o.dry_run.size() > 1 ? &o.dry_run[o.dry_run.size() - 2].milled : nullptr;
-    OpticsFace face = sweptOpticsFace(o.dry_run.back().moves, o.job.tool, o.mill.plan.placement,
-                                      o.design.assembly.surface, f.pixel_mm, so, floor, r.progress);
+    const planner::PartPlacement& pl = o.mill.plan.placement;
+    OpticsFace face = sweptOpticsFace(o.dry_run.back().moves, o.job.tool, pl, o.design.assembly.surface,
+                                      planner::latticeFaceGrid(pl, f.pixel_mm), so, floor, r.progress);
     o.milled = std::move(face.face);
     f.stats = face.stats;
     f.seconds = face.seconds;
@@ -249,7 +260,36 @@ void asMilledStage(Run& r) {
     writePngGrey8(r.dir / "report" / "milled-caustic.png", wallDisplay(trace.irradiance, target, surface.reflective));
 }
 
-// ---- 7. Both walls again under the job's light source (the sun's, by default).
+// ---- 7. A sample of patches by wave optics: each window's face swept at the wave
+// check's pitch with the machine's Z steps, on what earlier programs left.
+void waveStage(Run& r) {
+    RunOutcome& o = r.out;
+    const DesignJob& dj = o.job.design;
+    if (dj.wave_patches == 0 || !o.milled_face.swept) return;
+    const Surface& surface = o.design.assembly.surface;
+    const planner::PartPlacement& pl = o.mill.plan.placement;
+    o.wave_face_pixel_mm = dj.wave_face_pixel_mm;
+    o.wave_mechanical_step_z_mm = o.job.machine.mechanical_step_z_mm;
+    planner::SweptFaceOptions so;
+    so.mechanical_step_mm = o.wave_mechanical_step_z_mm;
+    const planner::Heightmap* floor = o.dry_run.size() > 1 ? &o.dry_run[o.dry_run.size() - 2].milled : nullptr;
+    const double p = dj.wave_face_pixel_mm;
+    auto window = [&](const Eigen::Vector2d& origin_mm, const Eigen::Vector2d& size_mm) {
+        // A pitch wider each way: the nodes' footprint then covers the window.
+        const planner::NodeGrid g = planner::latticeFaceGrid(pl, p, origin_mm - Eigen::Vector2d::Constant(p),
+                                                             size_mm + Eigen::Vector2d::Constant(2.0 * p));
+        return sweptOpticsFace(o.dry_run.back().moves, o.job.tool, pl, surface, g, so, floor).face;
+    };
+    PatchWaveOptions wo;
+    wo.patches = dj.wave_patches;
+    wo.wave.wavelengths_nm = dj.wave_wavelengths_nm;
+    o.wave = checkPatchesByWave(surface, window, o.design.assembly.grid, wo);
+    for (const auto& [src, picture] : report::waveCheckSection(*o.wave, "report/wave", surface.reflective).pictures)
+        writePngGrey8(r.dir / src, picture);
+    if (const std::optional<std::string> w = report::waveCheckWarning(*o.wave)) r.warn(*w);
+}
+
+// ---- 8. Both walls again under the job's light source (the sun's, by default).
 void sourceStage(Run& r) {
     RunOutcome& o = r.out;
     const Surface& surface = o.design.assembly.surface;
@@ -263,7 +303,7 @@ void sourceStage(Run& r) {
                   wallDisplay(o.under_source.milled, target, surface.reflective));
 }
 
-// ---- 8. The focus strip: the ideal lens's caustic at 0.8 ... 1.2 D.
+// ---- 9. The focus strip: the ideal lens's caustic at 0.8 ... 1.2 D.
 void focusStage(Run& r) {
     RunOutcome& o = r.out;
     const Surface& surface = o.design.assembly.surface;
@@ -304,7 +344,7 @@ planner::Box3 tipBoxOnTable(const planner::Toolpath& path, const planner::Stock&
     return box;
 }
 
-// ---- 9. The report's pictures and plots, and the page.
+// ---- 10. The report's pictures and plots, and the page.
 void reportStage(Run& r, const StepClock& clock) {
     RunOutcome& o = r.out;
     writeRunPictures(r.dir, o);
@@ -388,6 +428,7 @@ RunOutcome runJob(const RunJob& job, const fs::path& dir, StepClock& clock, cons
     step("estimate", [&] { estimateStage(r); });
     step("dry-run", [&] { dryRunStage(r); });
     step("simulate as milled", [&] { asMilledStage(r); });
+    step("wave optics", [&] { waveStage(r); });
     step("simulate under the source", [&] { sourceStage(r); });
     step("focus strip", [&] { focusStage(r); });
     step("report", [&] { reportStage(r, clock); });
@@ -464,6 +505,23 @@ nlohmann::json runJson(const RunOutcome& o) {
         rj["fine_band_as_posted"] = {{"rml", band(*m.rml_band)}, {"gcode", band(*m.gcode_band)}};
     }
     rj["dry_run_pixel_mm"] = job.design.mill.dry_run_pixel_mm;
+    if (o.wave) {
+        nlohmann::json patches = nlohmann::json::array();
+        for (const PatchWave& p : o.wave->patches)
+            patches.push_back({{"cell", p.cell},
+                               {"centre_mm", {p.centre_mm.x(), p.centre_mm.y()}},
+                               {"designed_kept", p.designed_kept},
+                               {"milled_kept", p.milled_kept},
+                               {"pitch_um", p.milled.pitch_mm * 1e3},
+                               {"milled_aliased_share", p.milled.aliased_share}});
+        rj["wave_check"] = {{"patches", patches},
+                            {"mean_designed_kept", o.wave->mean_designed_kept},
+                            {"mean_milled_kept", o.wave->mean_milled_kept},
+                            {"wavelengths_nm", job.design.wave_wavelengths_nm},
+                            {"face_pixel_mm", o.wave_face_pixel_mm},
+                            {"mechanical_step_z_mm", o.wave_mechanical_step_z_mm},
+                            {"seconds", o.wave->seconds}};
+    }
     const AsMilledFace& f = o.milled_face;
     rj["as_milled_face"] = {{"swept", f.swept},
                             {"pixel_mm", f.pixel_mm},

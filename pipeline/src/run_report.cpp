@@ -8,6 +8,7 @@
 
 #include "caustic/core/util/format.h"
 #include "caustic/pipeline/run.h"
+#include "caustic/report/wave_check_section.h"
 
 namespace caustic::pipeline {
 namespace {
@@ -69,6 +70,16 @@ HtmlSection surfaceSection(const RunOutcome& o) {
     return s;
 }
 
+// "450, 550, 650"
+std::string joined(const std::vector<double>& v) {
+    std::string s;
+    for (double x : v) {
+        if (!s.empty()) s += ", ";
+        s += general(x);
+    }
+    return s;
+}
+
 // What the traced as-milled face is, in words.
 std::string milledFaceText(const RunOutcome& o) {
     const AsMilledFace& f = o.milled_face;
@@ -103,6 +114,19 @@ HtmlSection causticSection(const RunOutcome& o) {
         {"report/source-milled-caustic.png",
          fmt::format("As milled, {}: SSIM {:.3f} against the target.", light, u.milled_vs_target.ssim), kWallPx},
     }});
+    return s;
+}
+
+HtmlSection waveSection(const RunOutcome& o) {
+    HtmlSection s = report::waveCheckSection(*o.wave, "report/wave", o.design.assembly.surface.reflective).section;
+    s.blocks.insert(s.blocks.begin() + 1,
+                    HtmlParagraph{fmt::format(
+                        "Each patch's as-milled face is the cutter swept exactly along the simulated mill's moves at "
+                        "{} mm, its Z in the machine file's {} mm steps (UNVERIFIED for the EGX-600: the coupon "
+                        "settles it), on {} nm. Those steps, a few wavelengths of delay on treads of 10 to 20 um, are "
+                        "a grating: the ray-traced walls above use a continuous Z; this check sees them.",
+                        general(o.wave_face_pixel_mm), general(o.wave_mechanical_step_z_mm),
+                        joined(o.job.design.wave_wavelengths_nm))});
     return s;
 }
 
@@ -396,8 +420,9 @@ report::HtmlReport runReportPage(const RunOutcome& o) {
         o.stock.name,
         job.job_file ? job.job_file->string() : std::string("the built-in defaults (configs/jobs/paper.toml)"));
     page.warnings = o.warnings;
-    page.sections = {decompositionSection(o), surfaceSection(o), causticSection(o),
-                     focusSection(o),         metricsSection(o), toolpathSection(o)};
+    page.sections = {decompositionSection(o), surfaceSection(o), causticSection(o)};
+    if (o.wave) page.sections.push_back(waveSection(o));
+    page.sections.insert(page.sections.end(), {focusSection(o), metricsSection(o), toolpathSection(o)});
     HtmlSection checks{"checks", "Checks", {}};
     HtmlTable t{{"check", "result"}, {}};
     for (const RunCheck& c : runChecks(o)) t.rows.push_back({{c.name, c.detail}, !c.pass});

@@ -92,12 +92,20 @@ Heightmap machineHeightmap(const Surface& s, const PartPlacement& pl, int margin
 }
 
 NodeGrid latticeFaceGrid(const PartPlacement& pl, double p) {
+    return latticeFaceGrid(pl, p, pl.optics_origin_mm, Eigen::Vector2d(pl.width_mm, pl.height_mm));
+}
+
+NodeGrid latticeFaceGrid(const PartPlacement& pl, double p, const Eigen::Vector2d& origin,
+                         const Eigen::Vector2d& size) {
     if (!(p > 0.0) || !std::isfinite(p))
         throw InputError("the as-milled face's pitch must be > 0 mm, got " + std::to_string(p));
-    const long kx0 = std::lround(std::ceil(pl.machine_x0_mm / p - 1e-9)),
-               kx1 = std::lround(std::floor((pl.machine_x0_mm + pl.width_mm) / p + 1e-9));
-    const long ky0 = std::lround(std::ceil(pl.machine_y0_mm / p - 1e-9)),
-               ky1 = std::lround(std::floor((pl.machine_y0_mm + pl.height_mm) / p + 1e-9));
+    // The window's corners in the machine frame (y is mirrored).
+    const Point3 a = machineFromOptics(pl, {origin.x(), origin.y(), 0.0});
+    const Point3 b = machineFromOptics(pl, {origin.x() + size.x(), origin.y() + size.y(), 0.0});
+    const double x0 = std::min(a.x_mm, b.x_mm), x1 = std::max(a.x_mm, b.x_mm);
+    const double y0 = std::min(a.y_mm, b.y_mm), y1 = std::max(a.y_mm, b.y_mm);
+    const long kx0 = std::lround(std::ceil(x0 / p - 1e-9)), kx1 = std::lround(std::floor(x1 / p + 1e-9));
+    const long ky0 = std::lround(std::ceil(y0 / p - 1e-9)), ky1 = std::lround(std::floor(y1 / p + 1e-9));
     NodeGrid g;
     g.pixel_mm = p;
     g.nx = static_cast<int>(kx1 - kx0 + 1);

@@ -128,11 +128,33 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
         EXPECT_NEAR(b["max_below_um"].get<double>(), planned["max_below_um"].get<double>(), 1e-6) << lang;
         EXPECT_NEAR(b["max_above_um"].get<double>(), planned["max_above_um"].get<double>(), 1e-6) << lang;
         EXPECT_NEAR(b["line_mm"].get<double>(), planned["line_mm"].get<double>(), 1e-6) << lang;
+        // and the program's sidecar carries it in its fine pass
+        const nlohmann::json side = nlohmann::json::parse(
+            readBytes(out / (std::string("job.") + (lang == std::string("rml") ? "rml" : "nc") + ".json")));
+        const nlohmann::json& fine = side["passes"][1];
+        EXPECT_EQ(fine["name"], "fine") << lang;
+        EXPECT_DOUBLE_EQ(fine["band"]["max_below_um"].get<double>(), b["max_below_um"].get<double>()) << lang;
+        EXPECT_DOUBLE_EQ(fine["band"]["outside_band_mm"].get<double>(), b["outside_band_mm"].get<double>()) << lang;
     }
     std::vector<std::string> steps;
     for (const auto& s : j["steps"]) steps.push_back(s["step"]);
     EXPECT_EQ(steps, (std::vector<std::string>{"design", "plan", "post", "estimate", "dry-run", "simulate as milled",
-                                               "simulate under the source", "focus strip", "report"}));
+                                               "wave optics", "simulate under the source", "focus strip", "report"}));
+    // The wave check of small.toml's one patch: the designed surface keeps its 99 % spot's
+    // light (less what diffracts past the wall), the as-milled face less, both shares.
+    const nlohmann::json& wave = j["wave_check"];
+    ASSERT_EQ(wave["patches"].size(), 1u);
+    const nlohmann::json& wp = wave["patches"][0];
+    EXPECT_GT(wp["designed_kept"].get<double>(), 0.9);
+    EXPECT_LE(wp["milled_kept"].get<double>(), wp["designed_kept"].get<double>() + 0.02);
+    EXPECT_GT(wp["milled_kept"].get<double>(), 0.0);
+    EXPECT_DOUBLE_EQ(wave["mechanical_step_z_mm"].get<double>(), 0.0025);
+    const std::string cell = std::to_string(wp["cell"].get<int>());
+    for (const char* which : {"designed", "milled"})
+        EXPECT_TRUE(std::filesystem::exists(out / "report" / ("wave-" + cell + "-" + which + ".png"))) << which;
+    EXPECT_NE(html.find("Wave optics, patch by patch"), std::string::npos);
+    std::printf("wave check, patch %s: designed keeps %.3f, as milled %.3f (%.1f s)\n", cell.c_str(),
+                wp["designed_kept"].get<double>(), wp["milled_kept"].get<double>(), wave["seconds"].get<double>());
     EXPECT_EQ(j["metrics"]["under_source"]["label"], "in sunlight (0.53\u00b0)");
     EXPECT_GT(j["metrics"]["under_source"]["milled_vs_target"]["ssim"].get<double>(), 0.0);
     EXPECT_GT(j["estimate_s"]["rml"].get<double>(), 0.0);
@@ -209,6 +231,9 @@ TEST(CliRun, BadInputIsOneLineExitTwoNothingWritten) {
         {image + " --job " + job("step.toml", "[mill]\nfine_stepover_mm = -1\n"), "mill.fine_stepover_mm"},
         {image + " --job " + job("pixel.toml", "[dry_run]\npixel_mm = 0.015\n"), "dry_run.pixel_mm"},
         {image + " --job " + job("face.toml", "[dry_run]\nface_pixel_mm = 0\n"), "dry_run.face_pixel_mm"},
+        {image + " --job " + job("wave.toml", "[simulate]\nwave_patches = -1\n"), "simulate.wave_patches"},
+        {image + " --job " + job("nm.toml", "[simulate]\nwave_wavelengths_nm = [550, \"red\"]\n"),
+         "simulate.wave_wavelengths_nm"},
         {image + " --job " + job("stock.toml", "[mill]\nstock = \"nowhere.toml\"\n"), "nowhere.toml"},
     };
     for (const auto& [args, expected] : cases) {

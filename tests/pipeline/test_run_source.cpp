@@ -34,13 +34,14 @@ TEST(RunSource, APointSourceGivesTheCollimatedWallsAndALargerOneBlursThem) {
         pipeline::loadRunJob(kSource + "/examples/letter-f.png", kSource + "/configs/jobs/small.toml");
     ASSERT_EQ(job.design.source_deg, kSunSourceDeg);  // the small job's, as the paper's: the sun
     job.design.source_deg = 0.0;
+    job.design.wave_patches = 0;  // not this test's (CliRun's small job holds it): no wave step's work
     TempDir dir;
     pipeline::StepClock clock(pipeline::kRunSteps);
     const pipeline::RunOutcome o = pipeline::runJob(job, dir.path(), clock);
 
     // The second look: its step, its pictures, its figures on the page and in run.json.
     ASSERT_EQ(o.steps.size(), static_cast<std::size_t>(pipeline::kRunSteps));
-    EXPECT_EQ(o.steps[6].name, "simulate under the source");
+    EXPECT_EQ(o.steps[7].name, "simulate under the source");
     EXPECT_TRUE(std::filesystem::exists(dir / "report/source-caustic.png"));
     EXPECT_TRUE(std::filesystem::exists(dir / "report/source-milled-caustic.png"));
     EXPECT_NE(o.html.find("src=\"report/source-milled-caustic.png\""), std::string::npos);

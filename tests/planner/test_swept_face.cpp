@@ -344,4 +344,27 @@ TEST(SweptFace, LatticeGridAndOpticsShell) {
     EXPECT_FLOAT_EQ(shell.at(10, g.ny - 1 - 20), 3.5f);
     EXPECT_FLOAT_EQ(shell.at(11, g.ny - 1 - 21), 2.0f);
     EXPECT_THROW(latticeFaceGrid(pl, 0.0), InputError);
+
+    // A window of the optics frame: the lattice nodes inside it, edges included; its
+    // shell's footprint covers it when grown by a pitch each way (as run's wave check does).
+    const Eigen::Vector2d w0(-0.5037, 0.2011), size(0.4, 0.3);
+    const NodeGrid gw = latticeFaceGrid(pl, 0.001, w0, size);
+    EXPECT_EQ(gw.nx, 400);  // 0.4 mm from an odd micron: 400 nodes, not 401
+    const Point3 corner = machineFromOptics(pl, {w0.x(), w0.y() + size.y(), 0.0});
+    EXPECT_GE(gw.xMm(0), corner.x_mm - 1e-12);
+    EXPECT_LT(gw.xMm(0), corner.x_mm + 0.001);
+    EXPECT_NEAR(std::remainder(gw.xMm(0), 0.001), 0.0, 1e-12);
+    const Surface ws = opticsFaceShell(
+        latticeFaceGrid(pl, 0.001, w0 - Eigen::Vector2d::Constant(0.001), size + Eigen::Vector2d::Constant(0.002)), pl,
+        design);
+    EXPECT_LE(ws.origin_mm.x(), w0.x());
+    EXPECT_LE(ws.origin_mm.y(), w0.y());
+    EXPECT_GE(ws.origin_mm.x() + ws.widthMm(), w0.x() + size.x());
+    EXPECT_GE(ws.origin_mm.y() + ws.heightMm(), w0.y() + size.y());
+    // The whole footprint as a window is the footprint's grid.
+    const NodeGrid whole = latticeFaceGrid(pl, 0.01, pl.optics_origin_mm, Eigen::Vector2d(pl.width_mm, pl.height_mm));
+    EXPECT_EQ(whole.nx, g.nx);
+    EXPECT_EQ(whole.ny, g.ny);
+    EXPECT_NEAR(whole.x0_mm, g.x0_mm, 1e-12);
+    EXPECT_NEAR(whole.y0_mm, g.y0_mm, 1e-12);
 }

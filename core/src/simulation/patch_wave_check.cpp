@@ -27,6 +27,13 @@ std::vector<int> samplePatchCells(const PatchGrid& grid, int count) {
 
 PatchWaveCheck checkPatchesByWave(const Surface& designed, const Surface& milled, const PatchGrid& grid,
                                   const PatchWaveOptions& options) {
+    // A copy of the whole face per window: this form is for small faces.
+    return checkPatchesByWave(
+        designed, [&](const Eigen::Vector2d&, const Eigen::Vector2d&) { return milled; }, grid, options);
+}
+
+PatchWaveCheck checkPatchesByWave(const Surface& designed, const MilledWindow& milled_window, const PatchGrid& grid,
+                                  const PatchWaveOptions& options) {
     const auto t0 = std::chrono::steady_clock::now();
     PatchWaveCheck out;
     for (int cell : samplePatchCells(grid, options.patches)) {
@@ -39,7 +46,7 @@ PatchWaveCheck checkPatchesByWave(const Surface& designed, const Surface& milled
         o.wall.nx = o.wall.ny = 0;
         p.designed = propagateWave(designed, o);
         o.wall = p.designed.wall;
-        p.milled = propagateWave(milled, o);
+        p.milled = propagateWave(milled_window(o.window_origin_mm, o.window_size_mm), o);
         const std::vector<std::uint8_t> spot = designedSpot(p.designed.irradiance);
         p.designed_kept = lightKept(p.designed.irradiance, spot, o.wall.pixel_mm, p.designed.window_power_mm2);
         p.milled_kept = lightKept(p.milled.irradiance, spot, o.wall.pixel_mm, p.milled.window_power_mm2);

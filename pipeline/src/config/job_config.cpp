@@ -67,6 +67,16 @@ void validate(const DesignJob& job, const std::string& where) {
         fail("light.source_deg must be between 0 and " + general(kMaxSourceDeg) + " degrees, got " +
              general(job.source_deg));
     if (job.simulate_photons < 1) fail("simulate.photons must be >= 1");
+    if (job.wave_patches < 0 || job.wave_patches > 64)
+        fail("simulate.wave_patches must be 0 to 64, got " + std::to_string(job.wave_patches));
+    if (job.wave_wavelengths_nm.empty() || job.wave_wavelengths_nm.size() > 16)
+        fail("simulate.wave_wavelengths_nm must hold 1 to 16 wavelengths");
+    for (double nm : job.wave_wavelengths_nm)
+        if (!(nm >= 200.0 && nm <= 2000.0))
+            fail("simulate.wave_wavelengths_nm must be 200 to 2000 nm each, got " + general(nm));
+    // The machine's steps are 2.5 um on the EGX-600: a face finer than 0.2 um gains nothing.
+    if (!(job.wave_face_pixel_mm >= 0.0002 && job.wave_face_pixel_mm <= 0.01))
+        fail("simulate.wave_face_pixel_mm must be 0.0002 to 0.01 mm, got " + general(job.wave_face_pixel_mm));
     if (!(job.mesh_grid_mm > 0.0) || !std::isfinite(job.mesh_grid_mm)) fail("mesh.grid_mm must be > 0");
     if (job.mesh_format != "stl" && job.mesh_format != "obj" && job.mesh_format != "ply")
         fail("mesh.format must be stl, obj or ply, got \"" + job.mesh_format + "\"");
@@ -208,6 +218,9 @@ void readJobFile(const std::filesystem::path& path, DesignJob& job) {
         TableReader r(t, file, "simulate");
         r.read("photons", job.simulate_photons);
         r.read("seed", job.simulate_seed);
+        r.read("wave_patches", job.wave_patches);
+        r.read("wave_wavelengths_nm", job.wave_wavelengths_nm);
+        r.read("wave_face_pixel_mm", job.wave_face_pixel_mm);
         std::string normals = toString(job.simulate_normals);
         r.read("normals", normals);
         try {

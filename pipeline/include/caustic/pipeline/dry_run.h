@@ -59,8 +59,8 @@ struct DryRunTotals {
 DryRunTotals dryRunTotals(const std::vector<DryRunOutcome>& runs);
 
 // The as-milled face in the optics frame (planner::opticsFaceShell: `design`'s
-// optics), on the nodes of the machine's lattice at `pixel_mm` over the part's
-// footprint (planner::latticeFaceGrid): the cone `tool` swept exactly along
+// optics) on `grid`'s nodes (planner::latticeFaceGrid: the machine's lattice
+// over the part's footprint, or a window of it): the cone `tool` swept exactly along
 // `moves` (planner/swept_face.h says what that assumes), tile by tile; where
 // `floor` (an earlier program's dry-run stock, machine frame: a roughing end
 // mill the sweep's closed forms do not know) is lower at a node's pixel, that.
@@ -71,9 +71,9 @@ struct OpticsFace {
     double seconds = 0.0;  // wall time of the sweep
 };
 OpticsFace sweptOpticsFace(const std::vector<postproc::CanonicalMove>& moves, const planner::Tool& tool,
-                           const planner::PartPlacement& placement, const Surface& design, double pixel_mm,
-                           const planner::SweptFaceOptions& options, const planner::Heightmap* floor = nullptr,
-                           const ProgressSink& progress = {});
+                           const planner::PartPlacement& placement, const Surface& design,
+                           const planner::NodeGrid& grid, const planner::SweptFaceOptions& options,
+                           const planner::Heightmap* floor = nullptr, const ProgressSink& progress = {});
 
 // milled.json's figures (without "program", which the caller names).
 nlohmann::json dryRunJson(const DryRunOutcome& outcome);

@@ -15,6 +15,10 @@
 //              simulated mill executed ([dry_run] face_pixel_mm, the machine
 //              file's mechanical Z step; pipeline::sweptOpticsFace), and its
 //              caustic report/milled-caustic.png
+//   wave       report/wave-CELL-designed.png, -milled.png: a sample of patches
+//              ([simulate] wave_patches) by wave optics, designed and as milled,
+//              each patch's face swept at wave_face_pixel_mm with the machine
+//              file's mechanical Z step (the grating rays cannot see)
 //   source     report/source-caustic.png, source-milled-caustic.png: the designed
 //              and as-milled walls again under the job's light source ([light]
 //              source_deg: the sun's 0.53 deg by default)
@@ -36,6 +40,7 @@
 #include "caustic/core/io/mesh_export.h"
 #include "caustic/core/lens/surface.h"
 #include "caustic/core/simulation/metrics.h"
+#include "caustic/core/simulation/patch_wave_check.h"
 #include "caustic/core/simulation/photon_tracer.h"
 #include "caustic/pipeline/config/job_config.h"
 #include "caustic/pipeline/design.h"
@@ -122,7 +127,10 @@ struct RunOutcome {
     AsMilledFace milled_face;            // how it was made
     ImageComparison milled_vs_target{};  // its caustic against the target
     ImageComparison milled_vs_ideal{};   // and against the designed surface's caustic
-    SourceWalls under_source;            // the designed and as-milled walls under the job's light source
+    std::optional<PatchWaveCheck> wave;  // the patches by wave optics (none: wave_patches = 0 or no sweep)
+    double wave_face_pixel_mm = 0.0;
+    double wave_mechanical_step_z_mm = 0.0;
+    SourceWalls under_source;  // the designed and as-milled walls under the job's light source
     std::vector<FocusPoint> focus;
     planner::Box3 tip_table_mm;  // where the tip goes (park and every move's end), table frame
     std::vector<std::string> warnings;
@@ -132,11 +140,11 @@ struct RunOutcome {
 };
 
 // The steps runJob times on its clock.
-constexpr int kRunSteps = 9;
+constexpr int kRunSteps = 10;
 
 // Runs the stages into `dir` (which must exist, empty; a staging directory),
 // timing each on `clock` (design, plan, post, estimate, dry-run, simulate as
-// milled, simulate under the source, focus strip, report). Throws InputError for what the stages reject.
+// milled, wave optics, simulate under the source, focus strip, report). Throws InputError for what the stages reject.
 RunOutcome runJob(const RunJob& job, const std::filesystem::path& dir, StepClock& clock,
                   const ProgressSink& progress = {});
 

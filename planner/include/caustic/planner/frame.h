@@ -64,6 +64,10 @@ Surface opticsSurface(const Heightmap& milled, const PartPlacement& placement, c
 // fine pass's lines, on lattice rows, on node rows). Throws InputError for a
 // pitch <= 0.
 NodeGrid latticeFaceGrid(const PartPlacement& placement, double pixel_mm);
+// The same over a window of the optics frame (lower-left corner, size; mm)
+// instead of the whole footprint.
+NodeGrid latticeFaceGrid(const PartPlacement& placement, double pixel_mm, const Eigen::Vector2d& optics_origin_mm,
+                         const Eigen::Vector2d& size_mm);
 
 // An optics-frame Surface whose samples are those nodes (machine row j is
 // sample row ny - 1 - j), with the design's optics and thickness 0; a face's

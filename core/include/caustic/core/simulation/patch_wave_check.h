@@ -5,6 +5,7 @@
 // wall (where the designed window's rays land), and the light each keeps in
 // the designed window's 99 % spot.
 
+#include <functional>
 #include <vector>
 
 #include "caustic/core/lens/patch_grid.h"
@@ -43,6 +44,15 @@ std::vector<int> samplePatchCells(const PatchGrid& grid, int count);
 // Throws InputError for a cell window outside either surface's footprint (or
 // anything propagateWave refuses).
 PatchWaveCheck checkPatchesByWave(const Surface& designed, const Surface& milled, const PatchGrid& grid,
+                                  const PatchWaveOptions& options);
+
+// The as-milled face of one window (lower-left corner, size; mm, optics frame),
+// made when the window is checked: a face fine enough for the machine's steps
+// is too large to hold for the whole lens. It must cover the window.
+using MilledWindow = std::function<Surface(const Eigen::Vector2d& origin_mm, const Eigen::Vector2d& size_mm)>;
+
+// The same with each window's as-milled face from `milled_window`.
+PatchWaveCheck checkPatchesByWave(const Surface& designed, const MilledWindow& milled_window, const PatchGrid& grid,
                                   const PatchWaveOptions& options);
 
 }  // namespace caustic

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "caustic/core/decomposition/decompose.h"
 #include "caustic/core/lens/lens_assembly.h"
@@ -45,8 +46,13 @@ struct DesignJob {
     std::int64_t simulate_photons = 32'000'000;  // [simulate] photons traced for caustic.png
     std::uint64_t simulate_seed = 1;
     SurfaceNormals simulate_normals = SurfaceNormals::smooth;
-    double mesh_grid_mm = 0.1;        // [mesh] grid_mm: the mesh's sample pitch
-    std::string mesh_format = "stl";  // [mesh] format: stl, obj or ply
+    // [simulate] wave_*: `caustic run`'s wave-optics check of a sample of patches of
+    // the as-milled face, each swept at wave_face_pixel_mm with the machine's Z steps.
+    int wave_patches = 4;                                       // patches checked (count; 0: no check)
+    std::vector<double> wave_wavelengths_nm = {450, 550, 650};  // white light, equal power each (nm)
+    double wave_face_pixel_mm = 0.001;                          // the windows' face pitch (mm)
+    double mesh_grid_mm = 0.1;                                  // [mesh] grid_mm: the mesh's sample pitch
+    std::string mesh_format = "stl";                            // [mesh] format: stl, obj or ply
     // [light] source_deg, or source_size_mm + source_distance_mm (a lamp, a
     // projector): the light source's angular diameter (degrees), under which
     // `caustic run` traces the designed and as-milled walls a second time. The

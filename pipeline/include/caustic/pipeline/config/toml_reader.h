@@ -12,6 +12,7 @@
 #include <set>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "caustic/core/util/error.h"
 
@@ -56,6 +57,16 @@ class TableReader {
         } else if constexpr (std::is_same_v<T, bool>) {
             if (!node->is_boolean()) throw InputError(where + " must be true or false");
             out = node->as_boolean()->get();
+        } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+            const toml::array* a = node->as_array();
+            if (!a) throw InputError(where + " must be an array of numbers");
+            std::vector<double> v;
+            for (const toml::node& e : *a) {
+                if (!e.is_number()) throw InputError(where + " must be an array of numbers");
+                v.push_back(e.is_integer() ? static_cast<double>(e.as_integer()->get()) : e.as_floating_point()->get());
+                if (!std::isfinite(v.back())) throw InputError(where + " must hold finite numbers");
+            }
+            out = std::move(v);
         } else if constexpr (std::is_integral_v<T>) {
             if (!node->is_integer()) throw InputError(where + " must be an integer");
             const std::int64_t v = node->as_integer()->get();
@@ -66,7 +77,7 @@ class TableReader {
             if (below || above) throw InputError(where + " is out of range: " + std::to_string(v));
             out = static_cast<T>(v);
         } else {
-            static_assert(std::is_floating_point_v<T>, "read a string, bool, integer or floating-point value");
+            static_assert(std::is_floating_point_v<T>, "read a string, bool, integer, floating-point value or numbers");
             if (!node->is_number()) throw InputError(where + " must be a number");
             const double v =
                 node->is_integer() ? static_cast<double>(node->as_integer()->get()) : node->as_floating_point()->get();
