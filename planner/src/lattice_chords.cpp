@@ -27,16 +27,16 @@ struct Candidate {
     bool in_band = true;
 };
 
-// Shortest-path cost: off-band chords first (each worth a million chords), then chords,
-// then the vertices' summed distance from the path (prefer points close to it).
+// Shortest-path cost: the chords, each weighted by its squared deviation from the path and by
+// leaving the band (LatticeChordOptions), then the vertices' summed distance from the path.
 struct Cost {
-    std::int64_t chords = std::numeric_limits<std::int64_t>::max();
+    double chords = std::numeric_limits<double>::infinity();
     double closeness_mm = 0.0;
     bool operator<(const Cost& o) const {
         return chords != o.chords ? chords < o.chords : closeness_mm < o.closeness_mm;
     }
 };
-constexpr std::int64_t kOffBandChord = std::int64_t{1} << 20;
+constexpr double kFallbackChord = double(std::int64_t{1} << 30);  // to the next column, outside even the wide band
 constexpr std::size_t kWideChordColumns = 300;  // a widened chord's reach (bounds the search in long gaps)
 
 // The candidates of one column: the levels in the band, else the best lattice point.
@@ -75,10 +75,12 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
     // Candidates, column by column: [first[c], first[c + 1]).
     std::vector<Candidate> cand;
     std::vector<std::size_t> first(columns + 1, 0);
+    std::vector<double> p_at(columns);
     cand.reserve(columns * 2);
     for (std::size_t c = 0; c < columns; ++c) {
         first[c] = cand.size();
-        columnCandidates(pathHeightAt(s, z, sAt(c)), L, band, cand);
+        p_at[c] = pathHeightAt(s, z, sAt(c));
+        columnCandidates(p_at[c], L, band, cand);
     }
     first[columns] = cand.size();
     std::vector<std::size_t> column_of(cand.size());
@@ -89,12 +91,14 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
     const std::size_t sink = endCandidate(cand, first[columns - 1], first[columns]);
     std::vector<Cost> cost(cand.size());
     std::vector<std::size_t> pred(cand.size(), cand.size());
-    cost[source] = {0, std::abs(cand[source].dev_mm)};
-    auto relax = [&](std::size_t a, std::size_t b, std::int64_t chords) {
+    std::vector<char> chord_in(cand.size(), 0);  // the chord into the candidate lies inside the band
+    cost[source] = {0.0, std::abs(cand[source].dev_mm)};
+    auto relax = [&](std::size_t a, std::size_t b, double chords, bool in) {
         const Cost c{cost[a].chords + chords, cost[a].closeness_mm + std::abs(cand[b].dev_mm)};
         if (c < cost[b]) {
             cost[b] = c;
             pred[b] = a;
+            chord_in[b] = in;
         }
     };
 
@@ -108,11 +112,11 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
     // Candidates in column order are a topological order of the DAG.
     const double inf = std::numeric_limits<double>::infinity();
     for (std::size_t a = first[0]; a < cand.size(); ++a) {
-        if (cost[a].chords == std::numeric_limits<std::int64_t>::max()) continue;
+        if (cost[a].chords == inf) continue;
         const std::size_t ca = column_of[a];
         if (ca + 1 >= columns) continue;
         // To the next column over, always possible: off the band unless the sweep below finds it in.
-        for (std::size_t b = first[ca + 1]; b < first[ca + 2]; ++b) relax(a, b, 1 + kOffBandChord);
+        for (std::size_t b = first[ca + 1]; b < first[ca + 2]; ++b) relax(a, b, 1.0 + kFallbackChord, false);
         const bool in = cand[a].in_band;
         bool wide = !in || gap[ca + 1];
         if (!in && !wide) continue;
@@ -123,6 +127,10 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
         const std::size_t reach = static_cast<std::size_t>(std::max(1, o.max_chord_columns));
         const std::size_t last = std::min(columns - 1, ca + reach);
         const std::size_t wide_last = std::min(last, ca + kWideChordColumns);
+        // Over the columns (ca, cb] passed, with k = c - ca and q = path - za there: the sums for a
+        // chord's squared deviation from the path, sum (g k - q)^2 times the column pitch (g: its rise
+        // per column). Relative to the chord's start, so that nothing cancels.
+        double skk = 0.0, skq = 0.0, sqq = 0.0;
         for (std::size_t cb = ca + 1; cb <= last; ++cb) {
             const double sb = sAt(cb);
             for (; k < s.size() && s[k] < sb - kSlackMm; ++k) {
@@ -135,13 +143,15 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
             wide = wide && wlo <= whi && cb <= wide_last;
             const bool inside = lo <= hi;
             if (!inside && !wide) break;
-            const double d = sb - sa;
+            const double d = sb - sa, kc = static_cast<double>(cb - ca), q = p_at[cb] - za;
+            skk += kc * kc, skq += kc * q, sqq += q * q;
             for (std::size_t b = first[cb]; b < first[cb + 1]; ++b) {
                 const double slope = (cand[b].z_mm - za) / d;
-                if (inside && cand[b].in_band && slope >= lo && slope <= hi)
-                    relax(a, b, 1);
-                else if (wide && slope >= wlo && slope <= whi)
-                    relax(a, b, 1 + kOffBandChord);
+                const bool in_chord = inside && cand[b].in_band && slope >= lo && slope <= hi;
+                if (!in_chord && !(wide && slope >= wlo && slope <= whi)) continue;
+                const double g = (cand[b].z_mm - za) / kc;
+                const double deviation = std::max(0.0, g * g * skk - 2.0 * g * skq + sqq) * L.xy_mm;
+                relax(a, b, 1.0 + o.deviation_weight * deviation + (in_chord ? 0.0 : o.off_band_chord), in_chord);
             }
         }
     }
@@ -157,8 +167,8 @@ LatticeRun latticeChords(const std::vector<double>& s, const std::vector<double>
     LatticeRun run;
     for (std::size_t i = 0; i < path.size(); ++i) {
         const std::int64_t ms = m0 + static_cast<std::int64_t>(column_of[path[i]]), nz = cand[path[i]].n;
-        // In the band: the vertex, and the chord to it (its cost rose by one chord, no penalty).
-        bool in = cand[path[i]].in_band && (i == 0 || cost[path[i]].chords - cost[path[i - 1]].chords == 1);
+        // In the band: the vertex, and the chord to it.
+        bool in = cand[path[i]].in_band && (i == 0 || chord_in[path[i]]);
         const std::size_t n = run.s_steps.size();
         if (n >= 2) {
             // Is the last kept vertex on the line from the one before it to this one?

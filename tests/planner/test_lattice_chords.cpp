@@ -97,6 +97,50 @@ int bruteForceChords(const Path& p, const Lattice& L, const Band& b, std::int64_
     return dist[dst];
 }
 
+// The cut's deviation from the path at every lattice column of a run.
+std::vector<double> columnDeviation(const Path& p, const LatticeRun& r, const Lattice& L) {
+    std::vector<double> e;
+    for (std::size_t i = 0; i + 1 < r.s_steps.size(); ++i)
+        for (std::int64_t m = r.s_steps[i]; m < r.s_steps[i + 1]; ++m) {
+            const double t =
+                static_cast<double>(m - r.s_steps[i]) / static_cast<double>(r.s_steps[i + 1] - r.s_steps[i]);
+            const double s = static_cast<double>(m) * L.xy_mm;
+            e.push_back(vz(r, i, L) + t * (vz(r, i + 1, L) - vz(r, i, L)) - pathHeightAt(p.s, p.z, s));
+        }
+    return e;
+}
+
+// Neighbouring raster lines 0.02 mm apart over a surface tilted across them (0.13: the coupon's
+// tall spot) and curved along them, with flats and a dome top between two 10 um levels: the
+// cut's deviations from their paths, line against line, and how far below the path it goes.
+struct Neighbours {
+    double rms_line_to_line_mm = 0.0, rms_deviation_mm = 0.0, max_below_mm = 0.0;
+    std::size_t chords = 0;
+};
+Neighbours neighbouringLines(const LatticeChordOptions& o) {
+    const Lattice L{0.01, 0.01};
+    Neighbours n;
+    std::vector<double> previous;
+    double pairs = 0.0, sum2 = 0.0, dev2 = 0.0, count = 0.0;
+    for (int j = 0; j < 12; ++j) {
+        const double y = 0.02 * j;
+        auto f = [&](double s) { return 0.13 * y - 0.012 * (s - 1.5) * (s - 1.5) + 0.004 * std::sin(2.0 * s); };
+        const Path p = sampled(f, 0.0, 3.0, 0.01);
+        const LatticeRun r = latticeChords(p.s, p.z, L, o);
+        n.chords += r.s_steps.size() - 1;
+        n.max_below_mm = std::max(n.max_below_mm, sampledDeviation(p, r, L, 0.001).below);
+        const std::vector<double> e = columnDeviation(p, r, L);
+        for (double v : e) dev2 += v * v, count += 1.0;
+        if (!previous.empty())
+            for (std::size_t i = 0; i < e.size(); ++i)
+                sum2 += (e[i] - previous[i]) * (e[i] - previous[i]), pairs += 1.0;
+        previous = e;
+    }
+    n.rms_line_to_line_mm = std::sqrt(sum2 / pairs);
+    n.rms_deviation_mm = std::sqrt(dev2 / count);
+    return n;
+}
+
 }  // namespace
 
 TEST(LatticeChords, AStraightLineThroughLatticePointsIsOneChord) {
@@ -162,6 +206,8 @@ TEST(LatticeChords, AParabolasChordsAreAsLongAsItsSagAllows) {
     const Path p = sampled([&](double s) { return c * s * s; }, 0.0, 2.0, 0.02);
     LatticeChordOptions o;
     o.band = band;
+    o.deviation_weight = 0.0;  // the fewest chords in the band
+    o.off_band_chord = 1e6;
     const LatticeRun r = latticeChords(p.s, p.z, L, o);
     const double dmax = 2.0 * std::sqrt((band.above_mm + band.below_mm) / c);  // 0.0775 mm
     double longest = 0.0;
@@ -225,6 +271,8 @@ TEST(LatticeChords, FewestChordsAgreeWithBruteForceOnSmallCases) {
         const Path p = sampled([&](double s) { return slope * s + a * std::sin(w * s + ph); }, 0.0, 0.3, 0.02);
         LatticeChordOptions o;
         o.band = {0.001 + 0.002 * u(rng), 0.0005 + 0.001 * u(rng)};
+        o.deviation_weight = 0.0;  // the fewest chords in the band
+        o.off_band_chord = 1e6;
         const LatticeRun r = latticeChords(p.s, p.z, L, o);
         if (r.off_band_vertices > 0) continue;
         const int best = bruteForceChords(p, L, o.band, r.s_steps.front(), r.s_steps.back(),
@@ -282,4 +330,25 @@ TEST(BandMeasure, ExactAtBreakpointsAndAgreesWithDenseSampling) {
     EXPECT_GE(m.max_below_mm, below - 1e-15);
     EXPECT_NEAR(m.outside_mm, outside, 1e-4);
     EXPECT_NEAR(m.line_mm, b.x_mm - a.x_mm, 1e-12);
+}
+
+TEST(LatticeChords, TheCutStaysCloseToThePathSoNeighbouringLinesAgree) {
+    // The fewest chords in the band leave each line anywhere in it (+2 / -1 um), and up to a z
+    // step above where no lattice point is in it: neighbouring lines disagree by microns, a
+    // slope across the lines of 0.05 per micron at 0.02 mm. Weighting each chord by its squared
+    // deviation keeps every line close to its path, so they agree, for a few more chords.
+    LatticeChordOptions fewest;
+    fewest.deviation_weight = 0.0;
+    fewest.off_band_chord = 1e6;
+    const Neighbours a = neighbouringLines(fewest);
+    const Neighbours b = neighbouringLines(LatticeChordOptions{});
+    // Measured: 2.6 um between neighbours (2.6 um RMS from the path) in 39 chords, against 1.7 um
+    // (1.8 um) in 61.
+    EXPECT_GT(a.rms_line_to_line_mm, 0.0022);
+    EXPECT_LT(b.rms_line_to_line_mm, 0.0020);
+    EXPECT_LT(b.rms_line_to_line_mm, 0.75 * a.rms_line_to_line_mm);
+    EXPECT_LT(b.rms_deviation_mm, 0.75 * a.rms_deviation_mm);
+    EXPECT_LE(b.chords, 2 * a.chords);  // the commands stay within budget
+    EXPECT_LE(a.max_below_mm, fewest.band.below_mm + 1e-9);
+    EXPECT_LE(b.max_below_mm, LatticeChordOptions{}.band.below_mm + 1e-9);  // never a gouge
 }

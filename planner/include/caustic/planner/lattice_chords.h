@@ -21,9 +21,9 @@
 // z step above: every column has a point in it; at most 300 columns long),
 // starting from a gap's column or the column before one; and any candidate
 // reaches the next column over.
-// Each chord that is not inside the band costs as much as a million that are,
-// so the path leaves the band as few times as it can, then uses the fewest
-// chords; the vertices off the band are counted. Vertices exactly on the
+// Each chord costs one, more for leaving the band and for its squared deviation
+// from the path (LatticeChordOptions): the fewest chords that stay close to the
+// path; the vertices off the band are counted. Vertices exactly on the
 // straight line between their neighbours are dropped (they change nothing).
 
 #include <cstdint>
@@ -42,6 +42,15 @@ struct Band {
 struct LatticeChordOptions {
     Band band;
     int max_chord_columns = 2000;  // the longest chord considered, in lattice columns (bounds the search)
+    // What a chord costs in the search: 1, plus off_band_chord if it leaves the band, plus
+    // deviation_weight times its squared deviation from the path integrated along it (mm^3; 1e6:
+    // one chord per um^2 mm). The weight keeps the cut close to its path so that neighbouring lines
+    // agree: two lines 0.02 mm apart that sit 1 um differently above their paths are a slope error
+    // of 0.05 across the lines (6 mm on the wall at 250 mm); the coupon keeps 0.82 / 0.37 / 0.73 of
+    // its spots' light with it, 0.78 / 0.32 / 0.63 without (bench/RESULTS.md, "The coupon").
+    // deviation_weight 0 and a large off_band_chord: the fewest chords in the band.
+    double off_band_chord = 1.0;
+    double deviation_weight = 1e6;  // per mm^3
 };
 
 // One run's vertices in lattice units: s = s_steps * lattice.xy_mm, z = z_steps * lattice.z_mm.
