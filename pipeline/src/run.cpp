@@ -270,23 +270,35 @@ void waveStage(Run& r) {
     const planner::PartPlacement& pl = o.mill.plan.placement;
     o.wave_face_pixel_mm = dj.wave_face_pixel_mm;
     o.wave_mechanical_step_z_mm = o.job.machine.mechanical_step_z_mm;
-    planner::SweptFaceOptions so;
-    so.mechanical_step_mm = o.wave_mechanical_step_z_mm;
     const planner::Heightmap* floor = o.dry_run.size() > 1 ? &o.dry_run[o.dry_run.size() - 2].milled : nullptr;
     const double p = dj.wave_face_pixel_mm;
-    auto window = [&](const Eigen::Vector2d& origin_mm, const Eigen::Vector2d& size_mm) {
-        // A pitch wider each way: the nodes' footprint then covers the window.
-        const planner::NodeGrid g = planner::latticeFaceGrid(pl, p, origin_mm - Eigen::Vector2d::Constant(p),
-                                                             size_mm + Eigen::Vector2d::Constant(2.0 * p));
-        return sweptOpticsFace(o.dry_run.back().moves, o.job.tool, pl, surface, g, so, floor).face;
+    // Each window's face with the machine's Z steps, and with a continuous Z (what the
+    // path alone does: the figure if the machine's Z is finer than its file says).
+    auto window = [&](double step_mm) {
+        return [&, step_mm](const Eigen::Vector2d& origin_mm, const Eigen::Vector2d& size_mm) {
+            // A pitch wider each way: the nodes' footprint then covers the window.
+            const planner::NodeGrid g = planner::latticeFaceGrid(pl, p, origin_mm - Eigen::Vector2d::Constant(p),
+                                                                 size_mm + Eigen::Vector2d::Constant(2.0 * p));
+            planner::SweptFaceOptions so;
+            so.mechanical_step_mm = step_mm;
+            return sweptOpticsFace(o.dry_run.back().moves, o.job.tool, pl, surface, g, so, floor).face;
+        };
     };
     PatchWaveOptions wo;
     wo.patches = dj.wave_patches;
     wo.wave.wavelengths_nm = dj.wave_wavelengths_nm;
-    o.wave = checkPatchesByWave(surface, window, o.design.assembly.grid, wo);
-    for (const auto& [src, picture] : report::waveCheckSection(*o.wave, "report/wave", surface.reflective).pictures)
+    // The finest wall pixel the transform's cap reaches on a patch at the longest wavelength
+    // (wave_optics.cpp: 2 lambda D / (pitch x pixel) samples, pitch >= patch / cap), with room.
+    const double lambda_max_mm = 1e-6 * *std::max_element(wo.wave.wavelengths_nm.begin(), wo.wave.wavelengths_nm.end());
+    wo.wave.wall.pixel_mm =
+        std::max(0.1, 1.1 * 2.0 * lambda_max_mm * surface.distance_mm / o.design.assembly.grid.patch_mm);
+    const bool stepped = o.wave_mechanical_step_z_mm > 0.0;
+    o.wave = checkPatchesByWave(surface, window(o.wave_mechanical_step_z_mm), o.design.assembly.grid, wo,
+                                stepped ? MilledWindow(window(0.0)) : MilledWindow());
+    for (const auto& [src, picture] :
+         report::waveCheckSection(*o.wave, "report/wave", surface.reflective, kContinuousZLabel).pictures)
         writePngGrey8(r.dir / src, picture);
-    if (const std::optional<std::string> w = report::waveCheckWarning(*o.wave)) r.warn(*w);
+    if (const std::optional<std::string> w = report::waveCheckWarning(*o.wave, 0.7, kContinuousZLabel)) r.warn(*w);
 }
 
 // ---- 8. Both walls again under the job's light source (the sun's, by default).
@@ -512,15 +524,19 @@ nlohmann::json runJson(const RunOutcome& o) {
                                {"centre_mm", {p.centre_mm.x(), p.centre_mm.y()}},
                                {"designed_kept", p.designed_kept},
                                {"milled_kept", p.milled_kept},
+                               {"continuous_z_kept", p.alternative ? nlohmann::json(p.alternative_kept) : nullptr},
                                {"pitch_um", p.milled.pitch_mm * 1e3},
                                {"milled_aliased_share", p.milled.aliased_share}});
-        rj["wave_check"] = {{"patches", patches},
-                            {"mean_designed_kept", o.wave->mean_designed_kept},
-                            {"mean_milled_kept", o.wave->mean_milled_kept},
-                            {"wavelengths_nm", job.design.wave_wavelengths_nm},
-                            {"face_pixel_mm", o.wave_face_pixel_mm},
-                            {"mechanical_step_z_mm", o.wave_mechanical_step_z_mm},
-                            {"seconds", o.wave->seconds}};
+        rj["wave_check"] = {
+            {"patches", patches},
+            {"mean_designed_kept", o.wave->mean_designed_kept},
+            {"mean_milled_kept", o.wave->mean_milled_kept},
+            {"mean_continuous_z_kept",
+             o.wave->patches.front().alternative ? nlohmann::json(o.wave->mean_alternative_kept) : nullptr},
+            {"wavelengths_nm", job.design.wave_wavelengths_nm},
+            {"face_pixel_mm", o.wave_face_pixel_mm},
+            {"mechanical_step_z_mm", o.wave_mechanical_step_z_mm},
+            {"seconds", o.wave->seconds}};
     }
     const AsMilledFace& f = o.milled_face;
     rj["as_milled_face"] = {{"swept", f.swept},

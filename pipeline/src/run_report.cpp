@@ -118,13 +118,17 @@ HtmlSection causticSection(const RunOutcome& o) {
 }
 
 HtmlSection waveSection(const RunOutcome& o) {
-    HtmlSection s = report::waveCheckSection(*o.wave, "report/wave", o.design.assembly.surface.reflective).section;
+    HtmlSection s =
+        report::waveCheckSection(*o.wave, "report/wave", o.design.assembly.surface.reflective, kContinuousZLabel)
+            .section;
     s.blocks.insert(s.blocks.begin() + 1,
                     HtmlParagraph{fmt::format(
                         "Each patch's as-milled face is the cutter swept exactly along the simulated mill's moves at "
                         "{} mm, its Z in the machine file's {} mm steps (UNVERIFIED for the EGX-600: the coupon "
                         "settles it), on {} nm. Those steps, a few wavelengths of delay on treads of 10 to 20 um, are "
-                        "a grating: the ray-traced walls above use a continuous Z; this check sees them.",
+                        "a grating: the ray-traced walls above use a continuous Z; this check sees them, and shows the "
+                        "same cut with a "
+                        "continuous Z beside it (what it keeps if the machine's Z is finer than its file says).",
                         general(o.wave_face_pixel_mm), general(o.wave_mechanical_step_z_mm),
                         joined(o.job.design.wave_wavelengths_nm))});
     return s;

@@ -3,13 +3,27 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <tuple>
+#include <vector>
 
 #include "caustic/core/lens/target.h"
 
 namespace caustic::report {
 
-WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::string& prefix, bool reflective) {
+namespace {
+
+std::string label(const std::string& which, const std::string& alternative_label) {
+    if (which == "designed") return "designed";
+    if (which == "milled") return "as milled";
+    return fmt::format("as milled {}", alternative_label);
+}
+
+}  // namespace
+
+WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::string& prefix, bool reflective,
+                                   const std::string& alternative_label) {
     WaveCheckPictures out;
+    const bool alt = !check.patches.empty() && check.patches.front().alternative.has_value();
     out.section.id = "wave";
     out.section.title = "Wave optics, patch by patch";
     out.section.blocks.push_back(HtmlParagraph{fmt::format(
@@ -20,6 +34,7 @@ WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::strin
         check.patches.size(), check.mean_designed_kept, check.mean_milled_kept)});
     HtmlTable table;
     table.header = {"patch", "centre (mm)", "pitch (um)", "designed kept", "as milled kept", "as milled aliased"};
+    if (alt) table.header.push_back(fmt::format("as milled {}: kept", alternative_label));
     HtmlFigures figures;
     for (std::size_t k = 0; k < check.patches.size(); ++k) {
         const PatchWave& p = check.patches[k];
@@ -28,35 +43,43 @@ WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::strin
               fmt::format("{:.2f}", p.milled.pitch_mm * 1e3), fmt::format("{:.3f}", p.designed_kept),
               fmt::format("{:.3f}", p.milled_kept), fmt::format("{:.3f}", p.milled.aliased_share)},
              p.milled_kept < 0.7});
+        if (alt) table.rows.back().cells.push_back(fmt::format("{:.3f}", p.alternative_kept));
         // The designed picture's brightest pixel is white in both.
         const float white = std::max(
             1e-30f, *std::max_element(p.designed.irradiance.pixels.begin(), p.designed.irradiance.pixels.end()));
-        for (const auto& [which, result, kept] :
-             {std::tuple{"designed", &p.designed, p.designed_kept}, std::tuple{"milled", &p.milled, p.milled_kept}}) {
+        std::vector<std::tuple<const char*, const WaveResult*, double>> shown = {
+            {"designed", &p.designed, p.designed_kept}, {"milled", &p.milled, p.milled_kept}};
+        if (p.alternative) shown.emplace_back("alternative", &*p.alternative, p.alternative_kept);
+        for (const auto& [which, result, kept] : shown) {
             const std::string src = fmt::format("{}-{}-{}.png", prefix, p.cell, which);
             out.pictures.emplace_back(src, viewerFromWall(encodeForDisplay(result->irradiance, white), reflective));
-            figures.images.push_back({src,
-                                      fmt::format("Patch {}, {}: {:.3f} kept ({:.1f} x {:.1f} mm of wall)", p.cell,
-                                                  std::string(which) == "designed" ? "designed" : "as milled", kept,
-                                                  result->wall.widthMm(), result->wall.heightMm()),
-                                      200});
+            figures.images.push_back(
+                {src,
+                 fmt::format("Patch {}, {}: {:.3f} kept ({:.1f} x {:.1f} mm of wall)", p.cell,
+                             label(which, alternative_label), kept, result->wall.widthMm(), result->wall.heightMm()),
+                 200});
         }
     }
     table.rows.push_back({{"mean", "", "", fmt::format("{:.3f}", check.mean_designed_kept),
                            fmt::format("{:.3f}", check.mean_milled_kept), ""},
                           check.mean_milled_kept < 0.7});
+    if (alt) table.rows.back().cells.push_back(fmt::format("{:.3f}", check.mean_alternative_kept));
     out.section.blocks.push_back(table);
     out.section.blocks.push_back(figures);
     return out;
 }
 
-std::optional<std::string> waveCheckWarning(const PatchWaveCheck& check, double threshold) {
+std::optional<std::string> waveCheckWarning(const PatchWaveCheck& check, double threshold,
+                                            const std::string& alternative_label) {
     if (check.patches.empty() || check.mean_milled_kept >= threshold) return std::nullopt;
+    const std::string alt = check.patches.front().alternative
+                                ? fmt::format("; {}: {:.2f}", alternative_label, check.mean_alternative_kept)
+                                : std::string();
     return fmt::format(
         "Wave optics: the as-milled patches keep {:.2f} of their light in the designed spots on average (the designed "
-        "surface: {:.2f}), under {:.2f}. The milled lens will not throw the picture sharply; see \"Wave optics, patch "
-        "by patch\".",
-        check.mean_milled_kept, check.mean_designed_kept, threshold);
+        "surface: {:.2f}{}), under {:.2f}. The milled lens will not throw the picture sharply; see \"Wave optics, "
+        "patch by patch\".",
+        check.mean_milled_kept, check.mean_designed_kept, alt, threshold);
 }
 
 }  // namespace caustic::report

@@ -149,12 +149,16 @@ TEST(CliRun, SmallJobWritesTheWholeFlowAndItsReport) {
     EXPECT_LE(wp["milled_kept"].get<double>(), wp["designed_kept"].get<double>() + 0.02);
     EXPECT_GT(wp["milled_kept"].get<double>(), 0.0);
     EXPECT_DOUBLE_EQ(wave["mechanical_step_z_mm"].get<double>(), 0.0025);
+    const double continuous = wp["continuous_z_kept"].get<double>();
+    EXPECT_GT(continuous, 0.0);
+    EXPECT_LE(continuous, wp["designed_kept"].get<double>() + 0.02);
     const std::string cell = std::to_string(wp["cell"].get<int>());
-    for (const char* which : {"designed", "milled"})
+    for (const char* which : {"designed", "milled", "alternative"})
         EXPECT_TRUE(std::filesystem::exists(out / "report" / ("wave-" + cell + "-" + which + ".png"))) << which;
     EXPECT_NE(html.find("Wave optics, patch by patch"), std::string::npos);
-    std::printf("wave check, patch %s: designed keeps %.3f, as milled %.3f (%.1f s)\n", cell.c_str(),
-                wp["designed_kept"].get<double>(), wp["milled_kept"].get<double>(), wave["seconds"].get<double>());
+    std::printf("wave check, patch %s: designed keeps %.3f, as milled %.3f (continuous Z %.3f) (%.1f s)\n",
+                cell.c_str(), wp["designed_kept"].get<double>(), wp["milled_kept"].get<double>(), continuous,
+                wave["seconds"].get<double>());
     EXPECT_EQ(j["metrics"]["under_source"]["label"], "in sunlight (0.53\u00b0)");
     EXPECT_GT(j["metrics"]["under_source"]["milled_vs_target"]["ssim"].get<double>(), 0.0);
     EXPECT_GT(j["estimate_s"]["rml"].get<double>(), 0.0);

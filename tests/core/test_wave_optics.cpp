@@ -305,6 +305,18 @@ TEST(PatchWaveCheck, SamplesRowsAndColumnsAndComparesTheSameWindows) {
     EXPECT_NEAR(check.mean_designed_kept, 0.5 * (check.patches[0].designed_kept + check.patches[1].designed_kept),
                 1e-12);
     EXPECT_EQ(checkPatchesByWave(designed, designed, grid, o).mean_milled_kept, check.mean_designed_kept);
+    // A face per window, and a second one: the same windows on the same wall, so the same
+    // face given as both gives the same figures, bit for bit.
+    const MilledWindow whole = [&](const Eigen::Vector2d&, const Eigen::Vector2d&) { return milled; };
+    const PatchWaveCheck both = checkPatchesByWave(designed, whole, grid, o, whole);
+    ASSERT_EQ(both.patches.size(), 2u);
+    for (const PatchWave& p : both.patches) {
+        ASSERT_TRUE(p.alternative.has_value());
+        EXPECT_EQ(p.alternative_kept, p.milled_kept);
+    }
+    EXPECT_EQ(both.mean_milled_kept, check.mean_milled_kept);
+    EXPECT_EQ(both.mean_alternative_kept, check.mean_milled_kept);
+    EXPECT_FALSE(check.patches[0].alternative.has_value());
 }
 
 TEST(DesignedSpot, HoldsTheShareWithTheFewestPixels) {

@@ -56,5 +56,24 @@ TEST(WaveCheckSection, PicturesTableAndWarning) {
     EXPECT_FALSE(waveCheckWarning(PatchWaveCheck{}).has_value());
 }
 
+TEST(WaveCheckSection, AnAlternativeFaceGetsItsColumnPictureAndMean) {
+    PatchWaveCheck c = check(0.3, 0.4);
+    for (PatchWave& p : c.patches) {
+        p.alternative = p.milled;
+        p.alternative_kept = 0.8;
+    }
+    c.mean_alternative_kept = 0.8;
+    const WaveCheckPictures w = waveCheckSection(c, "report/wave", false, "with a continuous Z");
+    ASSERT_EQ(w.pictures.size(), 6u);
+    EXPECT_EQ(w.pictures[2].first, "report/wave-5-alternative.png");
+    const auto* table = std::get_if<HtmlTable>(&w.section.blocks[1]);
+    ASSERT_NE(table, nullptr);
+    EXPECT_EQ(table->header.back(), "as milled with a continuous Z: kept");
+    EXPECT_EQ(table->rows[2].cells.back(), "0.800");
+    const auto warning = waveCheckWarning(c, 0.7, "with a continuous Z");
+    ASSERT_TRUE(warning.has_value());
+    EXPECT_NE(warning->find("with a continuous Z: 0.80"), std::string::npos) << *warning;
+}
+
 }  // namespace
 }  // namespace caustic::report

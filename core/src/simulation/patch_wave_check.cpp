@@ -33,7 +33,7 @@ PatchWaveCheck checkPatchesByWave(const Surface& designed, const Surface& milled
 }
 
 PatchWaveCheck checkPatchesByWave(const Surface& designed, const MilledWindow& milled_window, const PatchGrid& grid,
-                                  const PatchWaveOptions& options) {
+                                  const PatchWaveOptions& options, const MilledWindow& alternative) {
     const auto t0 = std::chrono::steady_clock::now();
     PatchWaveCheck out;
     for (int cell : samplePatchCells(grid, options.patches)) {
@@ -50,12 +50,19 @@ PatchWaveCheck checkPatchesByWave(const Surface& designed, const MilledWindow& m
         const std::vector<std::uint8_t> spot = designedSpot(p.designed.irradiance);
         p.designed_kept = lightKept(p.designed.irradiance, spot, o.wall.pixel_mm, p.designed.window_power_mm2);
         p.milled_kept = lightKept(p.milled.irradiance, spot, o.wall.pixel_mm, p.milled.window_power_mm2);
+        if (alternative) {
+            p.alternative = propagateWave(alternative(o.window_origin_mm, o.window_size_mm), o);
+            p.alternative_kept =
+                lightKept(p.alternative->irradiance, spot, o.wall.pixel_mm, p.alternative->window_power_mm2);
+            out.mean_alternative_kept += p.alternative_kept;
+        }
         out.mean_designed_kept += p.designed_kept;
         out.mean_milled_kept += p.milled_kept;
         out.patches.push_back(std::move(p));
     }
     out.mean_designed_kept /= out.patches.size();
     out.mean_milled_kept /= out.patches.size();
+    out.mean_alternative_kept /= out.patches.size();
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }

@@ -102,6 +102,10 @@ SourceWalls traceUnderSource(const Surface& designed, const Surface& milled, con
 // "in sunlight (0.53°)" for the sun, else "under the job's light, X°".
 std::string sourceLabel(double source_deg);
 
+// How the report names the wave check's second as-milled face: the same cut
+// with a continuous Z (the figure if the machine's Z is finer than its file says).
+inline constexpr const char* kContinuousZLabel = "with a continuous Z";
+
 // How the traced as-milled face was made.
 struct AsMilledFace {
     // true: swept exactly (sweptOpticsFace); false: the dry run's stock back in

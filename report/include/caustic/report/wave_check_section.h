@@ -23,12 +23,17 @@ struct WaveCheckPictures {
     std::vector<std::pair<std::string, Image>> pictures;
 };
 
-// `prefix` e.g. "report/wave"; each pair of pictures shares the designed
-// picture's white, so that light missing from the as-milled one shows.
-WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::string& prefix, bool reflective);
+// `prefix` e.g. "report/wave"; each patch's pictures share the designed
+// picture's white, so that light missing from the as-milled one shows. Patches
+// with an alternative face get its column, named by `alternative_label` (e.g.
+// "with a continuous Z"), and a third picture, prefix + "-CELL-alternative.png".
+WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::string& prefix, bool reflective,
+                                   const std::string& alternative_label = "an alternative face");
 
 // The warning for the top of the report when the as-milled mean is under
-// `threshold` (0.7: docs/optics.md §8's lattice paths keep 0.8 to 0.9), else none.
-std::optional<std::string> waveCheckWarning(const PatchWaveCheck& check, double threshold = 0.7);
+// `threshold` (0.7: docs/optics.md §8's lattice paths keep 0.8 to 0.9), else none;
+// it says the alternative's mean too, if the patches have one.
+std::optional<std::string> waveCheckWarning(const PatchWaveCheck& check, double threshold = 0.7,
+                                            const std::string& alternative_label = "an alternative face");
 
 }  // namespace caustic::report

@@ -6,6 +6,7 @@
 // the designed window's 99 % spot.
 
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "caustic/core/lens/patch_grid.h"
@@ -26,12 +27,17 @@ struct PatchWave {
     WaveResult milled;
     double designed_kept = 0.0;  // light kept in the designed spot (of the window's light)
     double milled_kept = 0.0;
+    // The same window of a second as-milled face, if one was given (e.g. the same cut
+    // with another model of the machine), on the same wall.
+    std::optional<WaveResult> alternative;
+    double alternative_kept = 0.0;
 };
 
 struct PatchWaveCheck {
     std::vector<PatchWave> patches;
     double mean_designed_kept = 0.0;
     double mean_milled_kept = 0.0;
+    double mean_alternative_kept = 0.0;  // when the patches have an alternative
     double seconds = 0.0;
 };
 
@@ -51,8 +57,9 @@ PatchWaveCheck checkPatchesByWave(const Surface& designed, const Surface& milled
 // is too large to hold for the whole lens. It must cover the window.
 using MilledWindow = std::function<Surface(const Eigen::Vector2d& origin_mm, const Eigen::Vector2d& size_mm)>;
 
-// The same with each window's as-milled face from `milled_window`.
+// The same with each window's as-milled face from `milled_window`, and from
+// `alternative` too if it is given.
 PatchWaveCheck checkPatchesByWave(const Surface& designed, const MilledWindow& milled_window, const PatchGrid& grid,
-                                  const PatchWaveOptions& options);
+                                  const PatchWaveOptions& options, const MilledWindow& alternative = {});
 
 }  // namespace caustic
