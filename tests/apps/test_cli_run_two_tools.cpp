@@ -54,7 +54,12 @@ nlohmann::json readJson(const std::filesystem::path& p) { return nlohmann::json:
 TEST(CliRunTwoTools, ARoughingToolRunsAJobOfOneProgramPerToolAndReportsEachToolAndTheChange) {
     TempDir dir;
     writeBytes(dir / "two.toml", smallJob(roughToolLine(kSource + "/configs/tools/flat-3.175mm.toml")));
-    writeBytes(dir / "one.toml", smallJob(""));
+    // The single tool's run is the comparison of faces only: no wave check (CliRun's holds it).
+    std::string one_job = smallJob("");
+    const std::string wave = "wave_patches = 1";
+    ASSERT_NE(one_job.find(wave), std::string::npos);
+    one_job.replace(one_job.find(wave), wave.size(), "wave_patches = 0");
+    writeBytes(dir / "one.toml", one_job);
     const std::string image = test::quoted(kSource + "/examples/letter-f.png");
     const auto out = dir / "two", single = dir / "one";
     auto r = runCaustic(
@@ -64,6 +69,10 @@ TEST(CliRunTwoTools, ARoughingToolRunsAJobOfOneProgramPerToolAndReportsEachToolA
     r = runCaustic("run " + image + " -o " + test::quoted(single) + " --job " + test::quoted(dir / "one.toml") + " -q",
                    dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
+
+    // The wave check's windows are swept on what the end mill left: it ran, on the job's last program.
+    EXPECT_EQ(readJson(out / "run.json")["wave_check"]["patches"].size(), 1u);
+    EXPECT_FALSE(readJson(single / "run.json").contains("wave_check"));
 
     // The plan: rough with the end mill, rest and fine with the cutter.
     const nlohmann::json plan = readJson(out / "plan/plan.json");
