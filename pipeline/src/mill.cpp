@@ -37,11 +37,17 @@ std::optional<planner::BandMeasure> recordFineBand(PostedProgram& program, const
     return m;
 }
 
+std::optional<BandReference> planBandReference(const planner::Plan& plan, const planner::PlanOptions& options) {
+    if (!plan.lattice) return std::nullopt;
+    return BandReference{&plan.compensated, &plan.compensated_between, plan.toolpath.passes.back().raster_axis,
+                         options.band};
+}
+
 std::optional<planner::BandMeasure> programBand(const planner::Plan& plan, const planner::PlanOptions& options,
                                                 const PostedJob& posted) {
-    if (!plan.lattice || posted.programs.empty()) return std::nullopt;
-    return fineBand(posted.programs.back(), BandReference{&plan.compensated, &plan.compensated_between,
-                                                          plan.toolpath.passes.back().raster_axis, options.band});
+    const std::optional<BandReference> ref = planBandReference(plan, options);
+    if (!ref || posted.programs.empty()) return std::nullopt;
+    return fineBand(posted.programs.back(), *ref);
 }
 
 PostedProgram post(const planner::Toolpath& toolpath, const planner::Machine& machine, const planner::Stock& stock,

@@ -107,10 +107,8 @@ void planStage(Run& r) {
 // The lattice fine pass's band measured on the program holding it, as read back,
 // and recorded in its fine pass (so its sidecar carries it).
 std::optional<planner::BandMeasure> recordBand(Run& r, PostedProgram& program) {
-    const MillOutcome& m = r.out.mill;
-    if (!m.plan.lattice) return std::nullopt;
-    return recordFineBand(program, BandReference{&m.plan.compensated, &m.plan.compensated_between,
-                                                 m.plan.toolpath.passes.back().raster_axis, m.plan_options.band});
+    const std::optional<BandReference> ref = planBandReference(r.out.mill.plan, r.out.mill.plan_options);
+    return ref ? recordFineBand(program, *ref) : std::nullopt;
 }
 
 // ---- 3. Post both languages (post's defaults): one program each, or a job of one per tool.

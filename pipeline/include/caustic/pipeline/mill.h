@@ -91,6 +91,10 @@ struct BandReference {
     planner::Band band;
 };
 
+// A plan's reference: its compensated path, the path between samples, the fine pass's
+// axis and `options`' band (empty when the plan has no lattice fine pass).
+std::optional<BandReference> planBandReference(const planner::Plan& plan, const planner::PlanOptions& options);
+
 // The band of the pass named "fine" in `program` measured on the program as read back;
 // empty when it holds no fine pass.
 std::optional<planner::BandMeasure> fineBand(const PostedProgram& program, const BandReference& reference);
