@@ -207,21 +207,22 @@ void dryRunStage(Run& r) {
 // continuous: the machine's Z steps (a few wavelengths of delay, a tread of
 // 10-20 um on the lens's slopes) are a grating, which rays cannot model and a
 // 0.01 mm face cannot hold.
+// The face the job cuts on `grid`: the last program swept, on what the earlier ones left.
+OpticsFace cutFace(const RunOutcome& o, const planner::NodeGrid& grid, double mechanical_step_mm,
+                   const ProgressSink& progress = {}) {
+    planner::SweptFaceOptions so;
+    so.mechanical_step_mm = mechanical_step_mm;
+    const planner::Heightmap* floor = o.dry_run.size() > 1 ? &o.dry_run[o.dry_run.size() - 2].milled : nullptr;
+    return sweptOpticsFace(o.dry_run.back().moves, o.job.tool, o.mill.plan.placement, o.design.assembly.surface, grid,
+                           so, floor, progress);
+}
+
 void sweptFaceOf(Run& r) {
     RunOutcome& o = r.out;
-    AsMilledFace& f = o.milled_face;
-    f.swept = true;
-    f.pixel_mm = o.job.design.mill.face_pixel_mm;
-    f.mechanical_step_z_mm = 0.0;
-    planner::SweptFaceOptions so;
-    so.mechanical_step_mm = f.mechanical_step_z_mm;
-    const planner::Heightmap* floor = o.dry_run.size() > 1 ? &o.dry_run[o.dry_run.size() - 2].milled : nullptr;
-    const planner::PartPlacement& pl = o.mill.plan.placement;
-    OpticsFace face = sweptOpticsFace(o.dry_run.back().moves, o.job.tool, pl, o.design.assembly.surface,
-                                      planner::latticeFaceGrid(pl, f.pixel_mm), so, floor, r.progress);
+    const double px = o.job.design.mill.face_pixel_mm;
+    OpticsFace face = cutFace(o, planner::latticeFaceGrid(o.mill.plan.placement, px), 0.0, r.progress);
     o.milled = std::move(face.face);
-    f.stats = face.stats;
-    f.seconds = face.seconds;
+    o.milled_face = {true, px, face.stats, face.seconds};
 }
 
 // A finishing tool the sweep does not know: the dry run's stock, on its own grid.
@@ -239,7 +240,7 @@ void dryRunFaceOf(Run& r) {
     grid.ny = static_cast<int>(std::floor(surface.heightMm() / px + 1e-9));
     grid.thickness_mm.assign(static_cast<std::size_t>(grid.nx) * grid.ny, 0.0f);
     o.milled = planner::opticsSurface(o.dry_run.back().milled, o.mill.plan.placement, grid);
-    o.milled_face = {false, px, 0.0, {}, 0.0};
+    o.milled_face = {false, px, {}, 0.0};
 }
 
 void asMilledStage(Run& r) {
@@ -265,21 +266,16 @@ void waveStage(Run& r) {
     const DesignJob& dj = o.job.design;
     if (dj.wave_patches == 0 || !o.milled_face.swept) return;
     const Surface& surface = o.design.assembly.surface;
-    const planner::PartPlacement& pl = o.mill.plan.placement;
-    o.wave_face_pixel_mm = dj.wave_face_pixel_mm;
-    o.wave_mechanical_step_z_mm = o.job.machine.mechanical_step_z_mm;
-    const planner::Heightmap* floor = o.dry_run.size() > 1 ? &o.dry_run[o.dry_run.size() - 2].milled : nullptr;
-    const double p = dj.wave_face_pixel_mm;
+    const double p = dj.wave_face_pixel_mm, machine_step_mm = o.job.machine.mechanical_step_z_mm;
     // Each window's face with the machine's Z steps, and with a continuous Z (what the
     // path alone does: the figure if the machine's Z is finer than its file says).
     auto window = [&](double step_mm) {
         return [&, step_mm](const Eigen::Vector2d& origin_mm, const Eigen::Vector2d& size_mm) {
             // A pitch wider each way: the nodes' footprint then covers the window.
-            const planner::NodeGrid g = planner::latticeFaceGrid(pl, p, origin_mm - Eigen::Vector2d::Constant(p),
-                                                                 size_mm + Eigen::Vector2d::Constant(2.0 * p));
-            planner::SweptFaceOptions so;
-            so.mechanical_step_mm = step_mm;
-            return sweptOpticsFace(o.dry_run.back().moves, o.job.tool, pl, surface, g, so, floor).face;
+            return cutFace(o, planner::latticeFaceGrid(o.mill.plan.placement, p, origin_mm - Eigen::Vector2d::Constant(p),
+                                                       size_mm + Eigen::Vector2d::Constant(2.0 * p)),
+                           step_mm)
+                .face;
         };
     };
     PatchWaveOptions wo;
@@ -290,9 +286,8 @@ void waveStage(Run& r) {
     const double lambda_max_mm = 1e-6 * *std::max_element(wo.wave.wavelengths_nm.begin(), wo.wave.wavelengths_nm.end());
     wo.wave.wall.pixel_mm =
         std::max(0.1, 1.1 * 2.0 * lambda_max_mm * surface.distance_mm / o.design.assembly.grid.patch_mm);
-    const bool stepped = o.wave_mechanical_step_z_mm > 0.0;
-    o.wave = checkPatchesByWave(surface, window(o.wave_mechanical_step_z_mm), o.design.assembly.grid, wo,
-                                stepped ? MilledWindow(window(0.0)) : MilledWindow());
+    o.wave = checkPatchesByWave(surface, window(machine_step_mm), o.design.assembly.grid, wo,
+                                machine_step_mm > 0.0 ? MilledWindow(window(0.0)) : MilledWindow());
     for (const auto& [src, picture] :
          report::waveCheckSection(*o.wave, "report/wave", surface.reflective, kContinuousZLabel).pictures)
         writePngGrey8(r.dir / src, picture);
@@ -532,15 +527,15 @@ nlohmann::json runJson(const RunOutcome& o) {
             {"mean_continuous_z_kept",
              o.wave->patches.front().alternative ? nlohmann::json(o.wave->mean_alternative_kept) : nullptr},
             {"wavelengths_nm", job.design.wave_wavelengths_nm},
-            {"face_pixel_mm", o.wave_face_pixel_mm},
-            {"mechanical_step_z_mm", o.wave_mechanical_step_z_mm},
+            {"face_pixel_mm", job.design.wave_face_pixel_mm},
+            {"mechanical_step_z_mm", job.machine.mechanical_step_z_mm},
             {"seconds", o.wave->seconds}};
     }
     const AsMilledFace& f = o.milled_face;
     rj["as_milled_face"] = {{"swept", f.swept},
                             {"pixel_mm", f.pixel_mm},
                             {"nodes", {o.milled.nx, o.milled.ny}},
-                            {"mechanical_step_z_mm", f.mechanical_step_z_mm},
+                            {"mechanical_step_z_mm", 0.0},  // rays: the Z continuous (sweptFaceOf)
                             {"moves_below_top", f.stats.segments},
                             {"evaluations", f.stats.evaluations},
                             {"tiles", f.stats.tiles},

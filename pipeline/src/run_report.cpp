@@ -84,11 +84,8 @@ std::string joined(const std::vector<double>& v) {
 std::string milledFaceText(const RunOutcome& o) {
     const AsMilledFace& f = o.milled_face;
     if (!f.swept) return fmt::format("the dry run's stock at {} mm, back in the optics frame", general(f.pixel_mm));
-    if (f.mechanical_step_z_mm <= 0.0)
-        return fmt::format("the cutter swept exactly along the simulated mill's moves, at {} mm, its Z continuous",
-                           general(f.pixel_mm));
-    return fmt::format("the cutter swept exactly along the simulated mill's moves, at {} mm, its Z in {} mm steps",
-                       general(f.pixel_mm), general(f.mechanical_step_z_mm));
+    return fmt::format("the cutter swept exactly along the simulated mill's moves, at {} mm, its Z continuous",
+                       general(f.pixel_mm));
 }
 
 HtmlSection causticSection(const RunOutcome& o) {
@@ -127,9 +124,9 @@ HtmlSection waveSection(const RunOutcome& o) {
                         "{} mm, its Z in the machine file's {} mm steps (UNVERIFIED for the EGX-600: the coupon "
                         "settles it), on {} nm. Those steps, a few wavelengths of delay on treads of 10 to 20 um, are "
                         "a grating: the ray-traced walls above use a continuous Z; this check sees them, and shows the "
-                        "same cut with a "
-                        "continuous Z beside it (what it keeps if the machine's Z is finer than its file says).",
-                        general(o.wave_face_pixel_mm), general(o.wave_mechanical_step_z_mm),
+                        "same cut with a continuous Z beside it (what it keeps if the machine's Z is finer than its "
+                        "file says).",
+                        general(o.job.design.wave_face_pixel_mm), general(o.job.machine.mechanical_step_z_mm),
                         joined(o.job.design.wave_wavelengths_nm))});
     return s;
 }

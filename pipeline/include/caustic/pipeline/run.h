@@ -112,8 +112,7 @@ struct AsMilledFace {
     // the optics frame (a finishing tool that is not a cone, which the sweep's
     // closed forms do not know)
     bool swept = false;
-    double pixel_mm = 0.0;
-    double mechanical_step_z_mm = 0.0;  // the tip's z stands on multiples of this (0: continuous)
+    double pixel_mm = 0.0;  // its Z is continuous (run.cpp's sweptFaceOf says why)
     planner::SweptFaceStats stats;
     double seconds = 0.0;  // the sweep's wall time
 };
@@ -132,8 +131,6 @@ struct RunOutcome {
     ImageComparison milled_vs_target{};  // its caustic against the target
     ImageComparison milled_vs_ideal{};   // and against the designed surface's caustic
     std::optional<PatchWaveCheck> wave;  // the patches by wave optics (none: wave_patches = 0 or no sweep)
-    double wave_face_pixel_mm = 0.0;
-    double wave_mechanical_step_z_mm = 0.0;
     SourceWalls under_source;  // the designed and as-milled walls under the job's light source
     std::vector<FocusPoint> focus;
     planner::Box3 tip_table_mm;  // where the tip goes (park and every move's end), table frame
