@@ -272,8 +272,9 @@ void waveStage(Run& r) {
     auto window = [&](double step_mm) {
         return [&, step_mm](const Eigen::Vector2d& origin_mm, const Eigen::Vector2d& size_mm) {
             // A pitch wider each way: the nodes' footprint then covers the window.
-            return cutFace(o, planner::latticeFaceGrid(o.mill.plan.placement, p, origin_mm - Eigen::Vector2d::Constant(p),
-                                                       size_mm + Eigen::Vector2d::Constant(2.0 * p)),
+            return cutFace(o,
+                           planner::latticeFaceGrid(o.mill.plan.placement, p, origin_mm - Eigen::Vector2d::Constant(p),
+                                                    size_mm + Eigen::Vector2d::Constant(2.0 * p)),
                            step_mm)
                 .face;
         };
@@ -281,11 +282,9 @@ void waveStage(Run& r) {
     PatchWaveOptions wo;
     wo.patches = dj.wave_patches;
     wo.wave.wavelengths_nm = dj.wave_wavelengths_nm;
-    // The finest wall pixel the transform's cap reaches on a patch at the longest wavelength
-    // (wave_optics.cpp: 2 lambda D / (pitch x pixel) samples, pitch >= patch / cap), with room.
-    const double lambda_max_mm = 1e-6 * *std::max_element(wo.wave.wavelengths_nm.begin(), wo.wave.wavelengths_nm.end());
+    // 0.1 mm, or as fine as the transform's cap reaches on one patch.
     wo.wave.wall.pixel_mm =
-        std::max(0.1, 1.1 * 2.0 * lambda_max_mm * surface.distance_mm / o.design.assembly.grid.patch_mm);
+        std::max(0.1, finestWallPixelMm(wo.wave, o.design.assembly.grid.patch_mm, surface.distance_mm));
     o.wave = checkPatchesByWave(surface, window(machine_step_mm), o.design.assembly.grid, wo,
                                 machine_step_mm > 0.0 ? MilledWindow(window(0.0)) : MilledWindow());
     for (const auto& [src, picture] :

@@ -331,6 +331,28 @@ TEST(DesignedSpot, HoldsTheShareWithTheFewestPixels) {
     EXPECT_THROW(lightKept(im, std::vector<std::uint8_t>(4, 1), 0.5, 1.0), InputError);
 }
 
+// The finest wall pixel a window reaches at the transform's cap: that one fits, a finer one
+// (without the 10 % room and then some) is refused; the cap itself does not enter.
+TEST(WaveOptics, FinestWallPixelFitsTheCapAndAFinerOneDoesNot) {
+    const Surface slab = face(150, 0.02, 1.0, 0.0);  // 3 mm
+    WaveOptions o;
+    o.window_origin_mm = Eigen::Vector2d(0.1, 0.1);
+    o.window_size_mm = Eigen::Vector2d(2.8, 2.8);
+    o.wavelengths_nm = {450.0, 650.0};
+    for (int cap : {256, 512}) {
+        o.max_samples = cap;
+        o.pitch_mm = 2.8 / cap;  // at the cap
+        const double finest = finestWallPixelMm(o, 2.8, slab.distance_mm);
+        EXPECT_NEAR(finest, 1.1 * 2.0 * 650e-6 * slab.distance_mm / 2.8, 1e-15);
+        o.wall.pixel_mm = finest;
+        EXPECT_NO_THROW(propagateWave(slab, o)) << cap;
+        o.wall.pixel_mm = finest / 1.3;
+        EXPECT_THROW(propagateWave(slab, o), InputError) << cap;
+    }
+    o.wavelengths_nm.clear();
+    EXPECT_THROW(finestWallPixelMm(o, 2.8, slab.distance_mm), InputError);
+}
+
 TEST(WaveOptics, RefusesBadInput) {
     const Surface slab = face(50, 0.02, 1.0, 0.0);
     WaveOptions o;

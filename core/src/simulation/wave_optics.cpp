@@ -122,6 +122,13 @@ WallGrid boxGrid(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double pi
 
 }  // namespace
 
+double finestWallPixelMm(const WaveOptions& o, double width_mm, double distance_mm) {
+    if (o.wavelengths_nm.empty() || !(width_mm > 0.0))
+        throw InputError("the finest wall pixel needs a wavelength and a window wider than 0 mm");
+    const double lambda_max_mm = 1e-6 * *std::max_element(o.wavelengths_nm.begin(), o.wavelengths_nm.end());
+    return 1.1 * 2.0 * lambda_max_mm * distance_mm / width_mm;  // the padding below, at the cap's pitch
+}
+
 WaveResult propagateWave(const Surface& s, const WaveOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
     checkOptions(s, o);

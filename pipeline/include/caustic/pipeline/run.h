@@ -131,7 +131,7 @@ struct RunOutcome {
     ImageComparison milled_vs_target{};  // its caustic against the target
     ImageComparison milled_vs_ideal{};   // and against the designed surface's caustic
     std::optional<PatchWaveCheck> wave;  // the patches by wave optics (none: wave_patches = 0 or no sweep)
-    SourceWalls under_source;  // the designed and as-milled walls under the job's light source
+    SourceWalls under_source;            // the designed and as-milled walls under the job's light source
     std::vector<FocusPoint> focus;
     planner::Box3 tip_table_mm;  // where the tip goes (park and every move's end), table frame
     std::vector<std::string> warnings;

@@ -64,6 +64,13 @@ struct WaveResult {
     double seconds = 0.0;
 };
 
+// The finest wall pixel (mm) that a window `width_mm` across reaches within the
+// transform's cap at every one of `options`' wavelengths, the wall at `distance_mm`:
+// the zero padding needs 2 lambda D / (pitch x pixel) samples and the pitch is at
+// least width / max_samples, so 2 lambda_max D / width always fits (with 10 % room
+// for the transform's sizes).
+double finestWallPixelMm(const WaveOptions& options, double width_mm, double distance_mm);
+
 // Throws InputError (one line) for a surface checkSurface() rejects, a window
 // that is empty or not inside the footprint, no wavelength or one that is not
 // positive and finite, a negative pitch, a distance that does not clear the
