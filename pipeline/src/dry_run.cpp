@@ -113,14 +113,16 @@ OpticsFace sweptOpticsFace(const std::vector<postproc::CanonicalMove>& moves, co
         return floor->at(fi, fj);
     };
     out.stats = machine::milledFace(moves, tool, grid, options, [&](int i0, int j0, int w, int h, const double* z) {
-        std::vector<double> lowest(z, z + static_cast<std::size_t>(w) * h);
-        if (floor)
+        std::vector<double> lowest;  // only with a floor: the tile is the face as it comes
+        if (floor) {
+            lowest.assign(z, z + static_cast<std::size_t>(w) * h);
             for (int j = 0; j < h; ++j)
                 for (int i = 0; i < w; ++i) {
                     double& v = lowest[static_cast<std::size_t>(j) * w + i];
                     v = std::min(v, floorAt(i0 + i, j0 + j));
                 }
-        planner::setFaceTile(out.face, placement, i0, j0, w, h, lowest.data());
+        }
+        planner::setFaceTile(out.face, placement, i0, j0, w, h, floor ? lowest.data() : z);
         const std::lock_guard<std::mutex> lock(report);
         ++done;
         progress.report("as-milled face", double(done) / tiles, std::to_string(done) + " tiles");
