@@ -10,16 +10,6 @@
 
 namespace caustic::report {
 
-namespace {
-
-std::string label(const std::string& which, const std::string& alternative_label) {
-    if (which == "designed") return "designed";
-    if (which == "milled") return "as milled";
-    return fmt::format("as milled {}", alternative_label);
-}
-
-}  // namespace
-
 WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::string& prefix, bool reflective,
                                    const std::string& alternative_label) {
     WaveCheckPictures out;
@@ -47,17 +37,19 @@ WaveCheckPictures waveCheckSection(const PatchWaveCheck& check, const std::strin
         // The designed picture's brightest pixel is white in both.
         const float white = std::max(
             1e-30f, *std::max_element(p.designed.irradiance.pixels.begin(), p.designed.irradiance.pixels.end()));
-        std::vector<std::tuple<const char*, const WaveResult*, double>> shown = {
-            {"designed", &p.designed, p.designed_kept}, {"milled", &p.milled, p.milled_kept}};
-        if (p.alternative) shown.emplace_back("alternative", &*p.alternative, p.alternative_kept);
-        for (const auto& [which, result, kept] : shown) {
+        // (file name, caption, result, light kept)
+        std::vector<std::tuple<const char*, std::string, const WaveResult*, double>> shown = {
+            {"designed", "designed", &p.designed, p.designed_kept}, {"milled", "as milled", &p.milled, p.milled_kept}};
+        if (p.alternative)
+            shown.emplace_back("alternative", fmt::format("as milled {}", alternative_label), &*p.alternative,
+                               p.alternative_kept);
+        for (const auto& [which, caption, result, kept] : shown) {
             const std::string src = fmt::format("{}-{}-{}.png", prefix, p.cell, which);
             out.pictures.emplace_back(src, viewerFromWall(encodeForDisplay(result->irradiance, white), reflective));
-            figures.images.push_back(
-                {src,
-                 fmt::format("Patch {}, {}: {:.3f} kept ({:.1f} x {:.1f} mm of wall)", p.cell,
-                             label(which, alternative_label), kept, result->wall.widthMm(), result->wall.heightMm()),
-                 200});
+            figures.images.push_back({src,
+                                      fmt::format("Patch {}, {}: {:.3f} kept ({:.1f} x {:.1f} mm of wall)", p.cell,
+                                                  caption, kept, result->wall.widthMm(), result->wall.heightMm()),
+                                      200});
         }
     }
     table.rows.push_back({{"mean", "", "", fmt::format("{:.3f}", check.mean_designed_kept),
